@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.18)
+project(swarmtrack LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(SWARMTRACK_PYTHON "Build the Python module" ON)
+option(SWARMTRACK_TESTS "Build the C++ unit tests" OFF)
+option(SWARMTRACK_BENCH "Build the benchmark binary" ON)
+option(SWARMTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(Threads REQUIRED)
+
+if(SWARMTRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
+file(GLOB SWARMTRACK_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+add_library(swarmtrack_core STATIC ${SWARMTRACK_CORE_SOURCES})
+target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
+target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra)
+# Vectorise for the build machine unless packaging asks for a portable binary.
+option(SWARMTRACK_NATIVE "Compile with -march=native" OFF)
+if(SWARMTRACK_NATIVE)
+  target_compile_options(swarmtrack_core PUBLIC -march=native)
+endif()
+
+if(SWARMTRACK_PYTHON)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  file(GLOB SWARMTRACK_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/bindings/*.cpp)
+  pybind11_add_module(_core ${SWARMTRACK_BINDING_SOURCES})
+  target_link_libraries(_core PRIVATE swarmtrack_core)
+  install(TARGETS _core LIBRARY DESTINATION swarmtrack)
+endif()
+
+if(SWARMTRACK_BENCH)
+  add_executable(swarmtrack_bench bench/bench_main.cpp)
+  target_link_libraries(swarmtrack_bench PRIVATE swarmtrack_core)
+  if(SWARMTRACK_PYTHON)
+    # Shipped inside the package so `swarmtrack bench` can run it: <site-packages>/swarmtrack/bin/.
+    install(TARGETS swarmtrack_bench RUNTIME DESTINATION swarmtrack/bin)
+  endif()
+endif()
+
+if(SWARMTRACK_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB SWARMTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tests/*.cpp)
+  add_executable(swarmtrack_tests ${SWARMTRACK_TEST_SOURCES})
+  target_link_libraries(swarmtrack_tests PRIVATE swarmtrack_core GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(swarmtrack_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,50 @@
+# The two README commands: `make demo` and `make test`. Each installs what is missing first.
+PYTHON ?= python3
+PIP ?= $(PYTHON) -m pip
+DEBIAN_PACKAGES := libeigen3-dev libopencv-dev libgtest-dev
+BUILD_TOOLS := 'scikit-build-core>=0.10' 'pybind11>=2.12' 'cmake>=3.18' ninja
+JOBS ?= $(shell nproc)
+
+.PHONY: all demo test deps install cpp-test test-sanitize pytest bench clean
+
+all: install
+
+# Debian packages, only when some are missing (apt-get needs root, as on CI and the dev machines).
+deps:
+	@missing=""; for p in $(DEBIAN_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+	$(PIP) install -q $(BUILD_TOOLS)
+
+# The package with its test extras; the build folder is kept so rebuilds are incremental.
+install: deps
+	$(PIP) install -q --no-build-isolation -e ".[test,dask]"
+
+cpp-test: deps
+	cmake -S . -B build-cpp -G Ninja -DCMAKE_BUILD_TYPE=Release -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF
+	cmake --build build-cpp -j $(JOBS)
+	ctest --test-dir build-cpp --output-on-failure
+
+# The C++ tests under AddressSanitizer and UndefinedBehaviorSanitizer.
+test-sanitize: deps
+	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF \
+	  -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_SANITIZE=ON
+	cmake --build build-asan -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan --output-on-failure
+
+pytest: install
+	$(PYTHON) -m pytest -q
+
+test: install cpp-test test-sanitize pytest
+
+demo: install
+	$(PYTHON) -m swarmtrack.cli demo --out demo-out
+
+bench: install
+	$(PYTHON) -m swarmtrack.cli bench --json bench.json
+
+clean:
+	rm -rf build build-cpp build-asan demo-out

@@ -1,0 +1,130 @@
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "arrays.hpp"
+#include "swarmtrack/body_model.hpp"
+#include "thread_pools.hpp"
+
+namespace py = pybind11;
+
+namespace swarmtrack::bindings {
+namespace {
+
+BodyModel make_model(const py::handle& limbs, const py::handle& lengths, const py::handle& motion_std,
+                     const py::handle& lower, const py::handle& upper) {
+  const auto limb_table = checked_matrix(limbs, "limbs", 4, true);
+  if (limb_table.shape(0) != kLimbs) throw py::value_error("limbs: expected shape (10, 4)");
+  BodyShape shape;
+  auto l = limb_table.unchecked<2>();
+  for (int i = 0; i < kLimbs; ++i) shape.limbs[i] = {l(i, 0), l(i, 1), l(i, 2), l(i, 3)};
+  const Eigen::VectorXd len = checked_vector(lengths, "lengths", kLengths);
+  for (int k = 0; k < kLengths; ++k) shape.lengths[k] = len[k];
+  PoseParameters params;
+  params.motion_std = checked_vector(motion_std, "motion_std", kDof);
+  params.lower = checked_vector(lower, "lower", kDof);
+  params.upper = checked_vector(upper, "upper", kDof);
+  return BodyModel(shape, params);
+}
+
+py::array_t<double> limb_table(const BodyModel& m) {
+  py::array_t<double> out({kLimbs, 4});
+  auto o = out.mutable_unchecked<2>();
+  for (int i = 0; i < kLimbs; ++i) {
+    const LimbShape& s = m.shape().limbs[i];
+    o(i, 0) = s.bottom_radius, o(i, 1) = s.top_radius, o(i, 2) = s.x_scale, o(i, 3) = s.y_scale;
+  }
+  return out;
+}
+
+template <typename Vec>
+py::array_t<double> to_array(const Vec& v) {
+  py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
+  for (py::ssize_t i = 0; i < out.size(); ++i) out.mutable_data()[i] = v[i];
+  return out;
+}
+
+// Run fn(poses_map, out_ptr) with the GIL released; out has shape (n, tail...).
+template <typename T, typename Fn>
+py::array_t<T> batch(const py::handle& poses, std::vector<py::ssize_t> tail, Fn fn) {
+  const auto q = checked_matrix(poses, "poses", kDof, true);
+  std::vector<py::ssize_t> shape{q.shape(0)};
+  shape.insert(shape.end(), tail.begin(), tail.end());
+  py::array_t<T> out(shape);
+  T* dst = out.mutable_data();
+  {
+    py::gil_scoped_release release;
+    fn(as_map(q), dst);
+  }
+  return out;
+}
+
+}  // namespace
+
+void bind_body_model(py::module_& m) {
+  py::class_<BodyModel>(m, "BodyModel", "The Brown 31-DOF body model (immutable).")
+      .def(py::init(&make_model), py::arg("limbs"), py::arg("lengths"), py::arg("motion_std"), py::arg("lower"),
+           py::arg("upper"),
+           "limbs (10, 4): bottom radius, top radius, x scale, y scale; lengths (18,) mm; "
+           "motion_std, lower, upper (31,) as in PoseParameters.txt.")
+      .def_property_readonly("limbs", &limb_table)
+      .def_property_readonly("lengths", [](const BodyModel& b) { return to_array(b.shape().lengths); })
+      .def_property_readonly("motion_std", [](const BodyModel& b) { return to_array(b.pose_parameters().motion_std); })
+      .def_property_readonly("lower", [](const BodyModel& b) { return to_array(b.pose_parameters().lower); })
+      .def_property_readonly("upper", [](const BodyModel& b) { return to_array(b.pose_parameters().upper); })
+      .def_property_readonly("cone_lengths", [](const BodyModel& b) {
+        std::array<double, kLimbs> c{};
+        for (int i = 0; i < kLimbs; ++i) c[i] = b.cone_length(i);
+        return to_array(c);
+      }, "signed cone length of each limb along its local z (mm; the arms run along -z)")
+      .def_property_readonly("tested_pairs", &BodyModel::tested_pairs,
+                             "the non-adjacent limb pairs of the self-intersection test")
+      .def_property_readonly_static("default_pose_vector", [](py::object) { return to_array(BodyModel::default_pose()); })
+      .def("limb_frames", [](const BodyModel& b, const py::handle& poses, int threads) {
+        return batch<double>(poses, {kLimbs, 4, 4}, [&](const auto& q, double* out) {
+          batch_limb_frames(b, q, out, pool_for(threads));
+        });
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n, 10, 4, 4) world_from_limb, mm")
+      .def("joint_centres", [](const BodyModel& b, const py::handle& poses, int threads) {
+        return batch<double>(poses, {kJoints, 3}, [&](const auto& q, double* out) {
+          batch_joint_centres(b, q, out, pool_for(threads));
+        });
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n, 16, 3) in the order of joint_names")
+      .def("markers", [](const BodyModel& b, const py::handle& poses, int threads) {
+        return batch<double>(poses, {kMarkers, 3}, [&](const auto& q, double* out) {
+          batch_markers(b, q, out, pool_for(threads));
+        });
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n, 15, 3) HumanEva markers, mm")
+      .def("within_limits", [](const BodyModel& b, const py::handle& poses) {
+        return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
+          for (Eigen::Index i = 0; i < q.rows(); ++i) out[i] = within_limits(b, q.row(i).data());
+        });
+      }, py::arg("poses"))
+      .def("self_intersecting", [](const BodyModel& b, const py::handle& poses) {
+        return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
+          Workspace ws;
+          for (Eigen::Index i = 0; i < q.rows(); ++i) {
+            forward_kinematics(b, q.row(i).data(), ws);
+            out[i] = self_intersecting(b, ws);
+          }
+        });
+      }, py::arg("poses"))
+      .def("is_valid", [](const BodyModel& b, const py::handle& poses, int threads) {
+        return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
+          batch_is_valid(b, q, out, pool_for(threads));
+        });
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n,) within joint limits and not self-intersecting");
+
+  m.def("default_shape", [] {
+    const BodyModel b = BodyModel::default_model();
+    return py::make_tuple(limb_table(b), to_array(b.shape().lengths));
+  }, "(limbs (10, 4), lengths (18,)) of the built-in adult subject");
+  m.def("default_pose_parameters", [] {
+    const PoseParameters p = PoseParameters::default_limits();
+    return py::make_tuple(to_array(p.motion_std), to_array(p.lower), to_array(p.upper));
+  }, "(motion_std, lower, upper) defaults allowing normal human motion");
+  m.attr("limb_names") = limb_names();
+  m.attr("joint_names") = joint_names();
+}
+
+}  // namespace swarmtrack::bindings

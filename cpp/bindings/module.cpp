@@ -1,0 +1,17 @@
+#include <pybind11/pybind11.h>
+
+#include "swarmtrack/thread_pool.hpp"
+
+namespace py = pybind11;
+
+namespace swarmtrack::bindings {
+void bind_body_model(py::module_& m);
+void bind_camera(py::module_& m);
+}  // namespace swarmtrack::bindings
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "swarmtrack C++ core (pybind11 bindings)";
+  m.def("hardware_threads", &swarmtrack::ThreadPool::hardware_threads);
+  swarmtrack::bindings::bind_body_model(m);
+  swarmtrack::bindings::bind_camera(m);
+}

@@ -1,0 +1,112 @@
+// The Brown 31-DOF body model (notes/brown-body-model.md): shape, joint limits, forward kinematics,
+// joint centres, the 15 HumanEva markers and the hard prior (limits and self-intersection).
+//
+// BodyModel is immutable; forward kinematics writes into a caller-owned Workspace so that batch code
+// allocates nothing per pose (pinocchio's Model/Data split).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "swarmtrack/types.hpp"
+
+namespace swarmtrack {
+
+class ThreadPool;
+
+enum Limb : int {
+  kTorso, kLeftThigh, kLeftShin, kRightThigh, kRightShin,
+  kLeftUpperArm, kLeftForearm, kRightUpperArm, kRightForearm, kHead
+};
+
+enum JointIndex : int {
+  kPelvis, kThorax, kLeftHip, kLeftKnee, kLeftAnkle, kRightHip, kRightKnee, kRightAnkle,
+  kLeftShoulder, kLeftElbow, kLeftWrist, kRightShoulder, kRightElbow, kRightWrist, kNeck, kHeadTop
+};
+
+const std::array<std::string, kLimbs>& limb_names();
+const std::array<std::string, kJoints>& joint_names();
+
+// One truncated elliptical cone: radius at z = 0 and at z = length, and the cross-section scales.
+struct LimbShape {
+  double bottom_radius = 0, top_radius = 0, x_scale = 1, y_scale = 1;
+};
+
+// BodyShapeParameters.txt: 10 limbs then 18 lengths (mm).
+struct BodyShape {
+  std::array<LimbShape, kLimbs> limbs{};
+  std::array<double, kLengths> lengths{};
+  static BodyShape default_adult();  // realistic adult proportions, in mm
+};
+
+// PoseParameters.txt: per-DOF motion standard deviation, minimum and maximum.
+struct PoseParameters {
+  PoseVector motion_std = PoseVector::Zero();
+  PoseVector lower = PoseVector::Zero();
+  PoseVector upper = PoseVector::Zero();
+  static PoseParameters default_limits();  // allow normal human motion
+};
+
+class BodyModel {
+ public:
+  // Throws std::invalid_argument naming the offending value.
+  BodyModel(const BodyShape& shape, const PoseParameters& params);
+  static BodyModel default_model();
+  static PoseVector default_pose();  // standing upright at the origin, arms hanging
+
+  const BodyShape& shape() const { return shape_; }
+  const PoseParameters& pose_parameters() const { return params_; }
+  // Signed length of a limb's cone along its local z (the arms run along -z).
+  double cone_length(int limb) const { return cone_length_[limb]; }
+  // Radius of the inscribed circular cone at fraction t in [0, 1] along the axis.
+  double inner_radius(int limb, double t) const;
+  bool adjacent(int a, int b) const { return adjacent_[a][b]; }
+  // The non-adjacent limb pairs the self-intersection test checks.
+  const std::vector<std::pair<int, int>>& tested_pairs() const { return tested_pairs_; }
+
+ private:
+  BodyShape shape_;
+  PoseParameters params_;
+  std::array<double, kLimbs> cone_length_{};
+  std::array<std::array<bool, kLimbs>, kLimbs> adjacent_{};
+  std::vector<std::pair<int, int>> tested_pairs_;
+};
+
+// Per-thread scratch space of forward kinematics.
+// A rigid transform world_from_frame: x_world = R x_frame + t.
+struct RigidFrame {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
+// Per-thread scratch space of forward kinematics.
+struct Workspace {
+  std::array<RigidFrame, kLimbs> limb;          // world_from_limb (no x/y scaling)
+  std::array<Eigen::Vector3d, kJoints> joints;  // joint centres
+};
+
+void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws);
+// Markers from the joint centres of a Workspace: out is 15 x 3 row-major.
+void markers_from_joints(const Workspace& ws, double* out);
+bool within_limits(const BodyModel& model, const double* q);
+// Needs forward_kinematics(model, q, ws) first.
+bool self_intersecting(const BodyModel& model, const Workspace& ws);
+// Squared distance between segments [p0, p1] and [q0, q1], with the closest parameters s, t in [0, 1].
+double segment_distance_squared(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                                const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, double& s,
+                                double& t);
+
+// Batches over (n, 31) row-major poses; outputs are caller-allocated row-major arrays.
+void batch_limb_frames(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out_n_10_4_4,
+                       ThreadPool& pool);
+void batch_joint_centres(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out_n_16_3,
+                         ThreadPool& pool);
+void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out_n_15_3,
+                   ThreadPool& pool);
+// out[i] = within limits and not self-intersecting.
+void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out, ThreadPool& pool);
+
+}  // namespace swarmtrack

@@ -1,0 +1,17 @@
+// Shared numeric types and sizes of the Brown 31-DOF model.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace swarmtrack {
+
+constexpr int kDof = 31;      // pose vector length
+constexpr int kLimbs = 10;    // truncated elliptical cones
+constexpr int kLengths = 18;  // L[0..17] of BodyShapeParameters.txt
+constexpr int kJoints = 16;   // joint centres, order of JointIndex
+constexpr int kMarkers = 15;  // HumanEva evaluation markers
+
+using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using PoseVector = Eigen::Matrix<double, kDof, 1>;
+
+}  // namespace swarmtrack

@@ -1,0 +1,356 @@
+#include "swarmtrack/body_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "swarmtrack/thread_pool.hpp"
+
+namespace swarmtrack {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+constexpr double kPi = 3.14159265358979323846;
+
+Matrix3d rot_x(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Matrix3d m;
+  m << 1, 0, 0, 0, c, -s, 0, s, c;
+  return m;
+}
+Matrix3d rot_y(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Matrix3d m;
+  m << c, 0, s, 0, 1, 0, -s, 0, c;
+  return m;
+}
+Matrix3d rot_z(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Matrix3d m;
+  m << c, -s, 0, s, c, 0, 0, 0, 1;
+  return m;
+}
+// E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c).
+Matrix3d euler_inverse(double a, double b, double c) { return rot_y(-b) * rot_x(-a) * rot_z(-c); }
+
+// Constant rotations of the chain.
+const Matrix3d& ry180() {
+  static const Matrix3d m = Eigen::Vector3d(-1, 1, -1).asDiagonal();
+  return m;
+}
+const Matrix3d& rx180() {
+  static const Matrix3d m = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  return m;
+}
+const Matrix3d& rxm90() {
+  static const Matrix3d m = rot_x(-kPi / 2);
+  return m;
+}
+const Matrix3d& rxp90() {
+  static const Matrix3d m = rot_x(kPi / 2);
+  return m;
+}
+const Matrix3d& rarm() {
+  static const Matrix3d m = rot_x(-kPi / 2) * Matrix3d(Eigen::Vector3d(-1, -1, 1).asDiagonal()) * rot_y(-kPi / 2);
+  return m;
+}
+
+// parent · [R | 0]
+RigidFrame rotate(const RigidFrame& f, const Matrix3d& R) { return {f.R * R, f.t}; }
+// parent · T(x, y, z)
+RigidFrame translate(const RigidFrame& f, double x, double y, double z) {
+  return {f.R, f.t + f.R * Vector3d(x, y, z)};
+}
+Vector3d along_z(const RigidFrame& f, double z) { return f.t + z * f.R.col(2); }
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument(what);
+}
+
+}  // namespace
+
+const std::array<std::string, kLimbs>& limb_names() {
+  static const std::array<std::string, kLimbs> names = {
+      "torso", "left_thigh", "left_shin", "right_thigh", "right_shin",
+      "left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm", "head"};
+  return names;
+}
+
+const std::array<std::string, kJoints>& joint_names() {
+  static const std::array<std::string, kJoints> names = {
+      "pelvis", "thorax", "left_hip", "left_knee", "left_ankle", "right_hip", "right_knee",
+      "right_ankle", "left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
+      "right_elbow", "right_wrist", "neck", "head_top"};
+  return names;
+}
+
+BodyShape BodyShape::default_adult() {
+  // A 1.75 m adult. Radii: (at z = 0, at z = length, x scale, y scale); x is the body's forward axis.
+  BodyShape s;
+  s.limbs = {{{130, 150, 0.65, 1.0},   // torso, pelvis to neck
+              {80, 55, 1, 1},          // left thigh, hip to knee
+              {50, 38, 1, 1},          // left shin
+              {80, 55, 1, 1},          // right thigh
+              {50, 38, 1, 1},          // right shin
+              {45, 37, 1, 1},          // left upper arm, shoulder to elbow
+              {37, 28, 1, 1},          // left forearm
+              {45, 37, 1, 1},          // right upper arm
+              {37, 28, 1, 1},          // right forearm
+              {75, 85, 1.1, 0.95}}};   // head, neck to top
+  s.lengths = {520, 95,  440, 430, 200, 95,  440, 430, 200,
+               180, 290, 260, 180, 180, 290, 260, 180, 230};
+  return s;
+}
+
+PoseParameters PoseParameters::default_limits() {
+  // Zero pose: upright, facing +x, left side +y, arms straight backwards; the arms hang at
+  // q17 = -pi/2 (left) and q23 = +pi/2 (right). Flexion signs follow from the chain (see notes).
+  const double big = 16 * kPi, room = 1e4;
+  PoseParameters p;
+  // clang-format off
+  const double lo[kDof] = {-0.8, -0.8, -big, -room, -room, -room,
+                           -0.6, -0.7, -0.8, -2.6,     // left hip (abduction +), left knee (flexion -)
+                           -0.6, -0.7, -0.8, -2.6,     // right hip (abduction -), right knee
+                           -0.35, -0.35, -0.6, -3.4, -1.6, -2.6,   // left clavicle, shoulder, elbow (flexion -)
+                           -0.35, -0.35, -0.6, 0.3, -1.6, -0.05,   // right clavicle, shoulder, elbow (flexion +)
+                           -0.5, -0.8,                 // thorax bend, twist
+                           -0.6, -0.8, -1.2};          // head
+  const double hi[kDof] = {0.8, 0.8, big, room, room, room,
+                           0.6, 2.2, 0.8, 0.05,
+                           0.6, 2.2, 0.8, 0.05,
+                           0.35, 0.35, 1.8, -0.3, 1.6, 0.05,
+                           0.35, 0.35, 1.8, 3.4, 1.6, 2.6,
+                           1.0, 0.8,
+                           0.6, 0.8, 1.2};
+  const double sd[kDof] = {0.02, 0.02, 0.03, 15, 15, 8,
+                           0.08, 0.08, 0.04, 0.1,
+                           0.08, 0.08, 0.04, 0.1,
+                           0.01, 0.01, 0.06, 0.06, 0.05, 0.08,
+                           0.01, 0.01, 0.06, 0.06, 0.05, 0.08,
+                           0.02, 0.02,
+                           0.03, 0.03, 0.03};
+  // clang-format on
+  for (int d = 0; d < kDof; ++d) {
+    p.lower[d] = lo[d];
+    p.upper[d] = hi[d];
+    p.motion_std[d] = sd[d];
+  }
+  // Hip abduction: outward is +q6 on the left and -q10 on the right (mirrored axes).
+  p.lower[6] = -0.4, p.upper[6] = 0.8;
+  p.lower[10] = -0.8, p.upper[10] = 0.4;
+  return p;
+}
+
+PoseVector BodyModel::default_pose() {
+  PoseVector q = PoseVector::Zero();
+  q[5] = 950;                     // pelvis height, feet on the floor
+  q[9] = q[13] = -0.05;           // knees slightly bent
+  q[16] = q[22] = 0.15;           // arms slightly abducted
+  q[17] = -kPi / 2, q[23] = kPi / 2;  // arms hanging
+  q[19] = -0.2, q[25] = 0.2;      // elbows slightly bent
+  return q;
+}
+
+BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params) : shape_(shape), params_(params) {
+  const auto& names = limb_names();
+  for (int i = 0; i < kLimbs; ++i) {
+    const LimbShape& l = shape.limbs[i];
+    std::ostringstream who;
+    who << "limb " << i << " (" << names[i] << ")";
+    require(std::isfinite(l.bottom_radius) && l.bottom_radius > 0 && std::isfinite(l.top_radius) &&
+                l.top_radius > 0,
+            who.str() + ": radii must be finite and positive");
+    require(std::isfinite(l.x_scale) && l.x_scale > 0 && std::isfinite(l.y_scale) && l.y_scale > 0,
+            who.str() + ": x/y scales must be finite and positive");
+  }
+  for (int k = 0; k < kLengths; ++k) {
+    std::ostringstream who;
+    who << "length L[" << k << "] = " << shape.lengths[k] << " must be finite and positive";
+    require(std::isfinite(shape.lengths[k]) && shape.lengths[k] > 0, who.str());
+  }
+  for (int d = 0; d < kDof; ++d) {
+    std::ostringstream who;
+    who << "pose parameter " << d << ": need finite min <= max and std >= 0, got min "
+        << params.lower[d] << ", max " << params.upper[d] << ", std " << params.motion_std[d];
+    require(std::isfinite(params.lower[d]) && std::isfinite(params.upper[d]) &&
+                params.lower[d] <= params.upper[d] && std::isfinite(params.motion_std[d]) &&
+                params.motion_std[d] >= 0,
+            who.str());
+  }
+  const auto& L = shape.lengths;
+  cone_length_ = {L[0], L[2], L[3], L[6], L[7], -L[10], -L[11], -L[14], -L[15], L[17]};
+  const int pairs[][2] = {{kTorso, kLeftThigh},     {kLeftThigh, kLeftShin},       {kTorso, kRightThigh},
+                          {kRightThigh, kRightShin}, {kTorso, kLeftUpperArm},       {kLeftUpperArm, kLeftForearm},
+                          {kTorso, kRightUpperArm},  {kRightUpperArm, kRightForearm}, {kTorso, kHead}};
+  for (auto& row : adjacent_) row.fill(false);
+  for (const auto& p : pairs) adjacent_[p[0]][p[1]] = adjacent_[p[1]][p[0]] = true;
+  for (int a = 0; a < kLimbs; ++a)
+    for (int b = a + 1; b < kLimbs; ++b)
+      if (!adjacent_[a][b]) tested_pairs_.emplace_back(a, b);
+}
+
+BodyModel BodyModel::default_model() {
+  return BodyModel(BodyShape::default_adult(), PoseParameters::default_limits());
+}
+
+double BodyModel::inner_radius(int limb, double t) const {
+  const LimbShape& l = shape_.limbs[limb];
+  return std::min(l.x_scale, l.y_scale) * (l.bottom_radius + t * (l.top_radius - l.bottom_radius));
+}
+
+void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) {
+  const auto& L = model.shape().lengths;
+  RigidFrame P;
+  P.R = rot_z(q[2]) * rot_x(q[0]) * rot_y(q[1]);
+  P.t = Vector3d(q[3], q[4], q[5]);
+  const RigidFrame hips = rotate(P, ry180());
+  const RigidFrame lth = rotate(translate(hips, 0, L[1], 0), euler_inverse(q[6], q[7], q[8]));
+  const RigidFrame lsh = rotate(translate(lth, 0, 0, L[2]), rot_y(-q[9]));
+  const RigidFrame rth = rotate(translate(hips, 0, -L[5], 0), euler_inverse(q[10], q[11], q[12]));
+  const RigidFrame rsh = rotate(translate(rth, 0, 0, L[6]), rot_y(-q[13]));
+  const RigidFrame th = translate(rotate(rotate(P, rx180()), euler_inverse(0, q[26], q[27])), 0, 0, -L[0]);
+  const RigidFrame lcl = translate(rotate(rotate(th, rxm90()), euler_inverse(q[14], q[15], 0)), 0, 0, -L[9]);
+  const RigidFrame lua = rotate(rotate(lcl, rarm()), euler_inverse(q[16], q[17], q[18]));
+  const RigidFrame lfa = rotate(translate(lua, 0, 0, -L[10]), rot_y(-q[19]));
+  const RigidFrame rcl = translate(rotate(rotate(th, rxp90()), euler_inverse(q[20], q[21], 0)), 0, 0, -L[13]);
+  const RigidFrame rua = rotate(rotate(rcl, rarm()), euler_inverse(q[22], q[23], q[24]));
+  const RigidFrame rfa = rotate(translate(rua, 0, 0, -L[14]), rot_y(-q[25]));
+  const RigidFrame hd = rotate(rotate(th, rx180()), euler_inverse(q[28], q[29], q[30]));
+
+  ws.limb = {P, lth, lsh, rth, rsh, lua, lfa, rua, rfa, hd};
+  ws.joints[kPelvis] = P.t;
+  ws.joints[kThorax] = along_z(P, L[0]);
+  ws.joints[kLeftHip] = lth.t;
+  ws.joints[kLeftKnee] = lsh.t;
+  ws.joints[kLeftAnkle] = along_z(lsh, L[3]);
+  ws.joints[kRightHip] = rth.t;
+  ws.joints[kRightKnee] = rsh.t;
+  ws.joints[kRightAnkle] = along_z(rsh, L[7]);
+  ws.joints[kLeftShoulder] = lua.t;
+  ws.joints[kLeftElbow] = lfa.t;
+  ws.joints[kLeftWrist] = along_z(lfa, -L[11]);
+  ws.joints[kRightShoulder] = rua.t;
+  ws.joints[kRightElbow] = rfa.t;
+  ws.joints[kRightWrist] = along_z(rfa, -L[15]);
+  ws.joints[kNeck] = hd.t;
+  ws.joints[kHeadTop] = along_z(hd, L[17]);
+}
+
+void markers_from_joints(const Workspace& ws, double* out) {
+  // HumanEva order; the neck/thorax marker is the pair (torso top, head base): its midpoint.
+  static const int joint_of_marker[kMarkers] = {-1, kPelvis, kLeftShoulder, kLeftElbow, kLeftWrist,
+                                                kRightShoulder, kRightElbow, kRightWrist, kLeftHip,
+                                                kLeftKnee, kLeftAnkle, kRightHip, kRightKnee,
+                                                kRightAnkle, kHeadTop};
+  for (int m = 0; m < kMarkers; ++m) {
+    const Vector3d p = m == 0 ? Vector3d(0.5 * (ws.joints[kThorax] + ws.joints[kNeck]))
+                              : ws.joints[joint_of_marker[m]];
+    out[3 * m] = p.x(), out[3 * m + 1] = p.y(), out[3 * m + 2] = p.z();
+  }
+}
+
+bool within_limits(const BodyModel& model, const double* q) {
+  const PoseParameters& p = model.pose_parameters();
+  for (int d = 0; d < kDof; ++d)
+    if (!(q[d] >= p.lower[d] && q[d] <= p.upper[d])) return false;
+  return true;
+}
+
+double segment_distance_squared(const Vector3d& p0, const Vector3d& p1, const Vector3d& q0,
+                                const Vector3d& q1, double& s, double& t) {
+  // Minimise |p0 + s u - q0 - t v|^2 over the unit square (convex quadratic).
+  const Vector3d u = p1 - p0, v = q1 - q0, w = p0 - q0;
+  const double a = u.dot(u), b = u.dot(v), c = v.dot(v), d = u.dot(w), e = v.dot(w);
+  const double denom = a * c - b * b;
+  constexpr double eps = 1e-12;
+  if (a <= eps && c <= eps) {
+    s = t = 0;
+  } else if (a <= eps) {
+    s = 0;
+    t = std::clamp(e / c, 0.0, 1.0);
+  } else if (c <= eps) {
+    t = 0;
+    s = std::clamp(-d / a, 0.0, 1.0);
+  } else {
+    // Unconstrained minimum on the line pair (s = 0 when parallel), then clamp each in turn.
+    s = denom > eps * a * c ? std::clamp((b * e - c * d) / denom, 0.0, 1.0) : 0.0;
+    t = (b * s + e) / c;
+    if (t < 0) {
+      t = 0;
+      s = std::clamp(-d / a, 0.0, 1.0);
+    } else if (t > 1) {
+      t = 1;
+      s = std::clamp((b - d) / a, 0.0, 1.0);
+    }
+  }
+  return (w + s * u - t * v).squaredNorm();
+}
+
+bool self_intersecting(const BodyModel& model, const Workspace& ws) {
+  for (const auto& [i, j] : model.tested_pairs()) {
+    const RigidFrame &fi = ws.limb[i], &fj = ws.limb[j];
+    double s, t;
+    const double d2 = segment_distance_squared(fi.t, along_z(fi, model.cone_length(i)), fj.t,
+                                               along_z(fj, model.cone_length(j)), s, t);
+    const double reach = model.inner_radius(i, s) + model.inner_radius(j, t);
+    if (d2 < reach * reach) return true;
+  }
+  return false;
+}
+
+namespace {
+template <typename PerPose>
+void for_each_pose(const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool, PerPose per_pose) {
+  pool.run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
+    Workspace ws;
+    for (std::size_t i = begin; i < end; ++i) per_pose(i, poses.row(static_cast<Eigen::Index>(i)).data(), ws);
+  }, 64);
+}
+}  // namespace
+
+void batch_limb_frames(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
+                       ThreadPool& pool) {
+  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
+    forward_kinematics(model, q, ws);
+    for (int l = 0; l < kLimbs; ++l) {
+      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> m(out + (i * kLimbs + l) * 16);
+      m.setIdentity();
+      m.topLeftCorner<3, 3>() = ws.limb[l].R;
+      m.topRightCorner<3, 1>() = ws.limb[l].t;
+    }
+  });
+}
+
+void batch_joint_centres(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
+                         ThreadPool& pool) {
+  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
+    forward_kinematics(model, q, ws);
+    for (int j = 0; j < kJoints; ++j)
+      for (int k = 0; k < 3; ++k) out[(i * kJoints + j) * 3 + k] = ws.joints[j][k];
+  });
+}
+
+void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
+                   ThreadPool& pool) {
+  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
+    forward_kinematics(model, q, ws);
+    markers_from_joints(ws, out + i * kMarkers * 3);
+  });
+}
+
+void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
+                    ThreadPool& pool) {
+  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
+    if (!within_limits(model, q)) {
+      out[i] = false;
+      return;
+    }
+    forward_kinematics(model, q, ws);
+    out[i] = !self_intersecting(model, ws);
+  });
+}
+
+}  // namespace swarmtrack

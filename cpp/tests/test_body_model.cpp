@@ -1,0 +1,136 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "swarmtrack/body_model.hpp"
+#include "swarmtrack/thread_pool.hpp"
+
+using namespace swarmtrack;
+
+namespace {
+PoseVector random_pose(const BodyModel& m, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  PoseVector q;
+  const auto& p = m.pose_parameters();
+  for (int d = 0; d < kDof; ++d) {
+    const double lo = std::max(p.lower[d], -4.0), hi = std::min(p.upper[d], 4.0);
+    q[d] = lo + (hi - lo) * u(rng);
+  }
+  q.segment<3>(3) = Eigen::Vector3d(100, -200, 950);
+  return q;
+}
+}  // namespace
+
+TEST(BodyModel, DefaultPoseJointCentres) {
+  const BodyModel m = BodyModel::default_model();
+  const auto& L = m.shape().lengths;
+  PoseVector q = PoseVector::Zero();
+  q[5] = 1000;
+  Workspace ws;
+  forward_kinematics(m, q.data(), ws);
+  // Zero pose: upright, left = +y, legs straight down, head up.
+  EXPECT_NEAR((ws.joints[kThorax] - Eigen::Vector3d(0, 0, 1000 + L[0])).norm(), 0, 1e-9);
+  EXPECT_NEAR((ws.joints[kLeftHip] - Eigen::Vector3d(0, L[1], 1000)).norm(), 0, 1e-9);
+  EXPECT_NEAR((ws.joints[kRightAnkle] - Eigen::Vector3d(0, -L[5], 1000 - L[6] - L[7])).norm(), 0, 1e-9);
+  EXPECT_NEAR((ws.joints[kLeftShoulder] - Eigen::Vector3d(0, L[9], 1000 + L[0])).norm(), 0, 1e-9);
+  EXPECT_NEAR((ws.joints[kHeadTop] - Eigen::Vector3d(0, 0, 1000 + L[0] + L[17])).norm(), 0, 1e-9);
+}
+
+TEST(BodyModel, FramesAreRotationsAndLimbLengthsHold) {
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(3);
+  Workspace ws;
+  for (int trial = 0; trial < 200; ++trial) {
+    const PoseVector q = random_pose(m, rng);
+    forward_kinematics(m, q.data(), ws);
+    for (int l = 0; l < kLimbs; ++l) {
+      const Eigen::Matrix3d& R = ws.limb[l].R;
+      EXPECT_LT((R * R.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+      EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+    }
+    const auto& L = m.shape().lengths;
+    EXPECT_NEAR((ws.joints[kLeftKnee] - ws.joints[kLeftHip]).norm(), L[2], 1e-9);
+    EXPECT_NEAR((ws.joints[kLeftAnkle] - ws.joints[kLeftKnee]).norm(), L[3], 1e-9);
+    EXPECT_NEAR((ws.joints[kRightElbow] - ws.joints[kRightShoulder]).norm(), L[14], 1e-9);
+    EXPECT_NEAR((ws.joints[kRightWrist] - ws.joints[kRightElbow]).norm(), L[15], 1e-9);
+    EXPECT_NEAR((ws.joints[kHeadTop] - ws.joints[kNeck]).norm(), L[17], 1e-9);
+  }
+}
+
+TEST(BodyModel, SegmentDistanceMatchesDenseSearch) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0, 100);
+  for (int trial = 0; trial < 100; ++trial) {
+    Eigen::Vector3d p0(n(rng), n(rng), n(rng)), p1(n(rng), n(rng), n(rng));
+    Eigen::Vector3d q0(n(rng), n(rng), n(rng)), q1(n(rng), n(rng), n(rng));
+    if (trial % 10 == 0) q1 = q0 + (p1 - p0);  // parallel segments
+    double s, t;
+    const double d = std::sqrt(segment_distance_squared(p0, p1, q0, q1, s, t));
+    double best = 1e300;
+    for (int i = 0; i <= 200; ++i)
+      for (int j = 0; j <= 200; ++j)
+        best = std::min(best, ((p0 + (p1 - p0) * (i / 200.0)) - (q0 + (q1 - q0) * (j / 200.0))).norm());
+    EXPECT_LE(d, best + 1e-9);
+    EXPECT_GE(d, best - 3.0);  // the grid step is at most ~3 mm here
+    EXPECT_NEAR(d, ((p0 + s * (p1 - p0)) - (q0 + t * (q1 - q0))).norm(), 1e-9);
+  }
+}
+
+TEST(BodyModel, HardPrior) {
+  const BodyModel m = BodyModel::default_model();
+  EXPECT_EQ(m.tested_pairs().size(), 45u - 9u);  // every pair but the 9 joints
+  PoseVector q = BodyModel::default_pose();
+  Workspace ws;
+  forward_kinematics(m, q.data(), ws);
+  EXPECT_TRUE(within_limits(m, q.data()));
+  EXPECT_FALSE(self_intersecting(m, ws));
+  // Left knee bent forwards beyond its limit.
+  PoseVector bad = q;
+  bad[9] = 0.5;
+  EXPECT_FALSE(within_limits(m, bad.data()));
+  // Left forearm folded across the torso: inside the limits, but intersecting.
+  PoseVector cross = q;
+  cross[16] = -0.6;
+  cross[19] = -2.4;
+  cross[18] = 1.5;
+  forward_kinematics(m, cross.data(), ws);
+  EXPECT_TRUE(within_limits(m, cross.data()));
+  EXPECT_TRUE(self_intersecting(m, ws));
+  // Legs crossed: left thigh swung across the right one.
+  PoseVector legs = q;
+  legs[6] = -0.4;
+  legs[10] = 0.4;
+  forward_kinematics(m, legs.data(), ws);
+  EXPECT_TRUE(self_intersecting(m, ws));
+}
+
+TEST(BodyModel, RejectsBadShape) {
+  BodyShape s = BodyShape::default_adult();
+  s.lengths[3] = -1;
+  EXPECT_THROW(BodyModel(s, PoseParameters::default_limits()), std::invalid_argument);
+  s = BodyShape::default_adult();
+  s.limbs[2].top_radius = std::nan("");
+  EXPECT_THROW(BodyModel(s, PoseParameters::default_limits()), std::invalid_argument);
+  PoseParameters p = PoseParameters::default_limits();
+  p.lower[4] = p.upper[4] + 1;
+  EXPECT_THROW(BodyModel(BodyShape::default_adult(), p), std::invalid_argument);
+}
+
+TEST(BodyModel, BatchResultsIndependentOfThreads) {
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(9);
+  RowMatrixXd poses(3000, kDof);
+  for (int i = 0; i < poses.rows(); ++i) poses.row(i) = random_pose(m, rng).transpose();
+  std::vector<double> a(poses.rows() * kMarkers * 3), b(a.size());
+  std::unique_ptr<bool[]> va(new bool[poses.rows()]), vb(new bool[poses.rows()]);
+  ThreadPool one(1), two(2);
+  batch_markers(m, poses, a.data(), one);
+  batch_markers(m, poses, b.data(), two);
+  EXPECT_EQ(a, b);
+  batch_is_valid(m, poses, va.get(), one);
+  batch_is_valid(m, poses, vb.get(), two);
+  for (int i = 0; i < poses.rows(); ++i) ASSERT_EQ(va[i], vb[i]);
+}

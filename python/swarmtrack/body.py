@@ -1,0 +1,101 @@
+"""The Brown 31-DOF body model: the C++ model plus the Brown/PARSEC file formats."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from swarmtrack import _core
+from swarmtrack.textfiles import format_rows, read_numbers, write_atomically
+from swarmtrack.errors import FormatError
+
+LIMB_NAMES = tuple(_core.limb_names)
+JOINT_NAMES = tuple(_core.joint_names)
+MARKER_NAMES = ("neck", "pelvis", "left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
+                "right_elbow", "right_wrist", "left_hip", "left_knee", "left_ankle", "right_hip",
+                "right_knee", "right_ankle", "head_top")
+N_DOF = 31
+
+
+def _batched(method):
+    """Accept one pose (31,) as well as a batch (n, 31); a single pose gives a single result."""
+    def call(self, poses, *args, **kwargs):
+        arr = np.asarray(poses) if not isinstance(poses, np.ndarray) else poses
+        if arr.ndim == 1:
+            return method(self, arr[None, :], *args, **kwargs)[0]
+        return method(self, arr, *args, **kwargs)
+    call.__name__ = method.__name__
+    call.__doc__ = method.__doc__
+    return call
+
+
+class BodyModel(_core.BodyModel):
+    """The Brown 31-DOF kinematic tree of 10 truncated elliptical cones (notes/brown-body-model.md).
+
+    Batch methods take poses of shape (n, 31) (or one pose (31,)) in radians and mm.
+    """
+
+    @classmethod
+    def default(cls) -> "BodyModel":
+        """The built-in adult subject with joint limits that allow normal human motion."""
+        limbs, lengths = _core.default_shape()
+        motion_std, lower, upper = _core.default_pose_parameters()
+        return cls(limbs, lengths, motion_std, lower, upper)
+
+    @classmethod
+    def from_brown_files(cls, shape_txt, pose_params_txt=None) -> "BodyModel":
+        """Read BodyShapeParameters.txt (and PoseParameters.txt; defaults when None)."""
+        shape = read_numbers(shape_txt, 58, "numbers (10 x 4 limb values, then 18 lengths)")
+        if pose_params_txt is None:
+            motion_std, lower, upper = _core.default_pose_parameters()
+        else:
+            p = read_numbers(pose_params_txt, 93, "numbers (31 std, 31 min, 31 max)")
+            motion_std, lower, upper = p[:31], p[31:62], p[62:]
+            bad = np.flatnonzero(lower > upper)
+            if len(bad):
+                raise FormatError(pose_params_txt, f"DOF {bad[0]}: min {lower[bad[0]]} > max {upper[bad[0]]}")
+            if np.any(motion_std < 0):
+                raise FormatError(pose_params_txt, f"DOF {int(np.flatnonzero(motion_std < 0)[0])}: negative std")
+        try:
+            return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)
+        except ValueError as exc:
+            raise FormatError(shape_txt, str(exc)) from None
+
+    def write_brown_files(self, folder) -> None:
+        """Write BodyShapeParameters.txt and PoseParameters.txt into folder."""
+        folder = Path(folder)
+        write_atomically(folder / "BodyShapeParameters.txt", format_rows(self.limbs) + format_rows(self.lengths))
+        write_atomically(folder / "PoseParameters.txt",
+                         format_rows(self.motion_std) + format_rows(self.lower) + format_rows(self.upper))
+
+    @staticmethod
+    def default_pose() -> np.ndarray:
+        """Standing upright at the world origin, facing +x, arms hanging (31,)."""
+        return np.array(_core.BodyModel.default_pose_vector)
+
+    limb_frames = _batched(_core.BodyModel.limb_frames)
+    joint_centres = _batched(_core.BodyModel.joint_centres)
+    markers = _batched(_core.BodyModel.markers)
+    within_limits = _batched(_core.BodyModel.within_limits)
+    self_intersecting = _batched(_core.BodyModel.self_intersecting)
+    is_valid = _batched(_core.BodyModel.is_valid)
+
+    def __repr__(self):
+        height = self.lengths[[3, 2, 0]].sum() + self.lengths[17]
+        return f"BodyModel(31 DOF, 10 limbs, standing height about {height:.0f} mm)"
+
+
+def read_poses(path) -> np.ndarray:
+    """poses.txt (tracker output) or InitialPose.txt: one line of 31 numbers per frame -> (T, 31)."""
+    values = read_numbers(path)
+    if len(values) == 0 or len(values) % N_DOF:
+        raise FormatError(path, f"expected a multiple of 31 numbers (31 per pose), found {len(values)}")
+    return values.reshape(-1, N_DOF)
+
+
+def write_poses(path, poses) -> None:
+    """Write poses (T, 31) or one pose (31,) one line per pose, as poses.txt / InitialPose.txt."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    if poses.shape[1] != N_DOF or not np.all(np.isfinite(poses)):
+        raise ValueError(f"poses: expected finite values of shape (T, 31), got {poses.shape}")
+    write_atomically(path, format_rows(poses))

@@ -1,0 +1,5 @@
+import sys
+
+from swarmtrack.cli import main
+
+sys.exit(main())

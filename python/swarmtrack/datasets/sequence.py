@@ -1,0 +1,101 @@
+"""The Sequence: one multi-camera recording, from any source, behaving the same for tracking and evaluation.
+
+A Sequence holds cameras, a body model, frame access (functions, so frames load lazily from disk or
+come from memory), background frames, optional ready-made foreground masks, optional ground truth
+and the motion prior. Every loader (synthetic, Brown/PARSEC, HumanEva, our own layout) returns this class.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence as Seq
+
+import numpy as np
+
+from swarmtrack.body import BodyModel
+from swarmtrack.camera import Camera
+from swarmtrack.datasets.motion_prior import MotionPrior
+
+
+@dataclass
+class GroundTruth:
+    """Ground truth per frame: the 15 markers (mm, NaN where missing) and, when known, the poses."""
+    markers: np.ndarray                       # (T, 15, 3)
+    poses: Optional[np.ndarray] = None        # (T, 31) when the truth comes from our body model
+    valid: Optional[np.ndarray] = None        # (T,) bool: every marker present; computed when None
+
+    def __post_init__(self):
+        self.markers = np.asarray(self.markers, dtype=float)
+        if self.markers.ndim != 3 or self.markers.shape[1:] != (15, 3):
+            raise ValueError(f"ground truth markers: expected shape (T, 15, 3), got {self.markers.shape}")
+        if self.poses is not None:
+            self.poses = np.asarray(self.poses, dtype=float)
+            if self.poses.shape != (len(self.markers), 31):
+                raise ValueError(f"ground truth poses: expected shape ({len(self.markers)}, 31), got {self.poses.shape}")
+        if self.valid is None:
+            self.valid = np.all(np.isfinite(self.markers), axis=(1, 2))
+        self.valid = np.asarray(self.valid, dtype=bool)
+
+
+@dataclass
+class Sequence:
+    """A calibrated multi-camera sequence.
+
+    frames(t) -> list over cameras of uint8 images (H, W) or (H, W, 3);
+    backgrounds(c) -> (k, H, W[, 3]) uint8 frames of camera c without the subject;
+    masks(t) -> list over cameras of uint8 foreground masks (0 / 255), or None when not shipped.
+    """
+    name: str
+    cameras: list
+    body: BodyModel
+    n_frames: int
+    frames: Callable[[int], list]
+    backgrounds: Optional[Callable[[int], np.ndarray]] = None
+    masks: Optional[Callable[[int], list]] = None
+    ground_truth: Optional[GroundTruth] = None
+    motion_prior: Optional[MotionPrior] = None
+    initial_pose: Optional[np.ndarray] = None
+    fps: float = 60.0
+    frame_numbers: Optional[np.ndarray] = None   # the source's own frame number of each index
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not self.cameras:
+            raise ValueError(f"sequence {self.name!r}: no cameras")
+        if self.n_frames < 0:
+            raise ValueError(f"sequence {self.name!r}: negative frame count")
+        if self.ground_truth is not None and len(self.ground_truth.markers) != self.n_frames:
+            raise ValueError(f"sequence {self.name!r}: ground truth has {len(self.ground_truth.markers)} "
+                             f"frames, sequence has {self.n_frames}")
+        if self.frame_numbers is None:
+            self.frame_numbers = np.arange(self.n_frames)
+        self._observations = None
+
+    def __len__(self) -> int:
+        return self.n_frames
+
+    def _check_index(self, t):
+        if not 0 <= t < self.n_frames:
+            raise IndexError(f"sequence {self.name!r}: frame {t} out of range 0..{self.n_frames - 1}")
+
+    def images(self, t: int) -> list:
+        """Images of frame t, one per camera."""
+        self._check_index(t)
+        return self.frames(t)
+
+    def background_images(self, c: int) -> np.ndarray:
+        """(k, H, W[, 3]) uint8 background frames of camera c."""
+        if self.backgrounds is None:
+            raise ValueError(f"sequence {self.name!r}: no background frames")
+        if not 0 <= c < len(self.cameras):
+            raise IndexError(f"sequence {self.name!r}: camera {c} out of range 0..{len(self.cameras) - 1}")
+        return self.backgrounds(c)
+
+    def foreground_masks(self, t: int):
+        """Ready-made foreground masks of frame t (list over cameras), or None."""
+        self._check_index(t)
+        return None if self.masks is None else self.masks(t)
+
+    @property
+    def image_size(self):
+        """(width, height) of camera 0."""
+        return self.cameras[0].width, self.cameras[0].height

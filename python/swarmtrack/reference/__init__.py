@@ -1,0 +1,1 @@
+"""Independent, readable NumPy implementations of the core, for cross-checking the C++ results."""
