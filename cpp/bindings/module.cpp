@@ -7,6 +7,8 @@ namespace py = pybind11;
 namespace swarmtrack::bindings {
 void bind_body_model(py::module_& m);
 void bind_camera(py::module_& m);
+void bind_features(py::module_& m);
+void bind_likelihood(py::module_& m);
 }  // namespace swarmtrack::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -14,4 +16,6 @@ PYBIND11_MODULE(_core, m) {
   m.def("hardware_threads", &swarmtrack::ThreadPool::hardware_threads);
   swarmtrack::bindings::bind_body_model(m);
   swarmtrack::bindings::bind_camera(m);
+  swarmtrack::bindings::bind_features(m);
+  swarmtrack::bindings::bind_likelihood(m);
 }

@@ -2,9 +2,12 @@
 
 The C++ core (`swarmtrack._core`) does the numeric work; this package is a thin layer over it.
 """
+from swarmtrack._core import FeatureExtractor, FeatureOptions, Likelihood, LikelihoodOptions, Observation
 from swarmtrack.body import BodyModel
 from swarmtrack.camera import Camera
 from swarmtrack.errors import FormatError
+from swarmtrack import datasets
 
 __version__ = "0.1.0"
-__all__ = ["BodyModel", "Camera", "FormatError", "__version__"]
+__all__ = ["BodyModel", "Camera", "FeatureExtractor", "FeatureOptions", "FormatError", "Likelihood",
+           "LikelihoodOptions", "Observation", "datasets", "__version__"]

@@ -22,6 +22,7 @@ class GroundTruth:
     markers: np.ndarray                       # (T, 15, 3)
     poses: Optional[np.ndarray] = None        # (T, 31) when the truth comes from our body model
     valid: Optional[np.ndarray] = None        # (T,) bool: every marker present; computed when None
+    endpoints: Optional[np.ndarray] = None    # (T, 20, 3) HumanEva limb endpoints (official pair rule), if known
 
     def __post_init__(self):
         self.markers = np.asarray(self.markers, dtype=float)
@@ -31,6 +32,11 @@ class GroundTruth:
             self.poses = np.asarray(self.poses, dtype=float)
             if self.poses.shape != (len(self.markers), 31):
                 raise ValueError(f"ground truth poses: expected shape ({len(self.markers)}, 31), got {self.poses.shape}")
+        if self.endpoints is not None:
+            self.endpoints = np.asarray(self.endpoints, dtype=float)
+            if self.endpoints.shape != (len(self.markers), 20, 3):
+                raise ValueError(f"ground truth endpoints: expected shape ({len(self.markers)}, 20, 3), "
+                                 f"got {self.endpoints.shape}")
         if self.valid is None:
             self.valid = np.all(np.isfinite(self.markers), axis=(1, 2))
         self.valid = np.asarray(self.valid, dtype=bool)
@@ -40,7 +46,7 @@ class GroundTruth:
 class Sequence:
     """A calibrated multi-camera sequence.
 
-    frames(t) -> list over cameras of uint8 images (H, W) or (H, W, 3);
+    frames(t) -> list over cameras of uint8 images (H, W) or (H, W, 3) in RGB order;
     backgrounds(c) -> (k, H, W[, 3]) uint8 frames of camera c without the subject;
     masks(t) -> list over cameras of uint8 foreground masks (0 / 255), or None when not shipped.
     """
@@ -68,7 +74,7 @@ class Sequence:
                              f"frames, sequence has {self.n_frames}")
         if self.frame_numbers is None:
             self.frame_numbers = np.arange(self.n_frames)
-        self._observations = None
+        self._extractors = None
 
     def __len__(self) -> int:
         return self.n_frames
@@ -94,6 +100,32 @@ class Sequence:
         """Ready-made foreground masks of frame t (list over cameras), or None."""
         self._check_index(t)
         return None if self.masks is None else self.masks(t)
+
+    def feature_extractor(self, options=None):
+        """The feature extractor of this sequence, its background models learned once per options."""
+        from swarmtrack._core import FeatureExtractor, FeatureOptions
+        options = options or FeatureOptions()
+        key = repr(options)
+        if self._extractors is None:
+            self._extractors = {}
+        if key not in self._extractors:
+            fx = FeatureExtractor([(c.width, c.height) for c in self.cameras], options)
+            if self.masks is None:
+                if self.backgrounds is None:
+                    raise ValueError(f"sequence {self.name!r}: no background frames and no foreground masks, "
+                                     "so silhouettes cannot be computed")
+                for c in range(len(self.cameras)):
+                    fx.learn_background(c, np.ascontiguousarray(self.background_images(c)))
+            self._extractors[key] = fx
+        return self._extractors[key]
+
+    def observation(self, t: int, options=None):
+        """The feature maps of frame t (a swarmtrack.Observation), all cameras."""
+        images = [np.ascontiguousarray(im) for im in self.images(t)]
+        masks = self.foreground_masks(t)
+        if masks is not None:
+            masks = [None if m is None else np.ascontiguousarray(m) for m in masks]
+        return self.feature_extractor(options).extract(images, masks)
 
     @property
     def image_size(self):

@@ -1,0 +1,197 @@
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <sstream>
+
+#include "swarmtrack/features.hpp"
+
+namespace py = pybind11;
+
+namespace swarmtrack::bindings {
+namespace {
+
+// A uint8 image array (H, W) or (H, W, 3), C-contiguous; `who` names it in errors.
+py::array_t<std::uint8_t> checked_image(const py::handle& obj, const std::string& who, bool allow_colour = true) {
+  if (!py::isinstance<py::array>(obj)) throw py::value_error(who + ": expected a numpy uint8 array");
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(py::dtype::of<std::uint8_t>()))
+    throw py::value_error(who + ": expected dtype uint8, got " + py::str(a.dtype()).cast<std::string>());
+  const bool ok_shape = a.ndim() == 2 || (allow_colour && a.ndim() == 3 && a.shape(2) == 3);
+  if (!ok_shape) throw py::value_error(who + ": expected shape (H, W)" + std::string(allow_colour ? " or (H, W, 3)" : ""));
+  if (!(a.flags() & py::array::c_style)) throw py::value_error(who + ": array is not C-contiguous");
+  return py::array_t<std::uint8_t>(a);
+}
+
+ImageView view_of(const py::array_t<std::uint8_t>& a) {
+  return {a.data(), static_cast<int>(a.shape(1)), static_cast<int>(a.shape(0)),
+          a.ndim() == 3 ? static_cast<int>(a.shape(2)) : 1};
+}
+
+py::array_t<std::uint8_t> map_array(const std::vector<std::uint8_t>& m, int w, int h) {
+  py::array_t<std::uint8_t> out({h, w});
+  std::copy(m.begin(), m.end(), out.mutable_data());
+  return out;
+}
+
+// The extractor plus the image size each camera expects (0 x 0: any).
+struct Extractor {
+  FeatureExtractor core;
+  std::vector<std::pair<int, int>> sizes;
+};
+
+void check_size(const Extractor& e, int c, const ImageView& v, const std::string& who) {
+  const auto [w, h] = e.sizes[c];
+  if ((w > 0 && v.width != w) || (h > 0 && v.height != h)) {
+    std::ostringstream m;
+    m << who << ": image is " << v.width << "x" << v.height << ", camera " << c << " is " << w << "x" << h;
+    throw py::value_error(m.str());
+  }
+}
+
+}  // namespace
+
+void bind_features(py::module_& m) {
+  py::class_<FeatureOptions>(m, "FeatureOptions", "Options of the edge and silhouette maps (see features.hpp).")
+      .def(py::init([](double edge_threshold, int blur_ksize, double blur_sigma, bool mask_edges_with_silhouette,
+                       int mask_dilation_px, int gmm_components, int gmm_iterations, double min_std,
+                       double foreground_odds) {
+             FeatureOptions o;
+             o.edge_threshold = edge_threshold, o.blur_ksize = blur_ksize, o.blur_sigma = blur_sigma;
+             o.mask_edges_with_silhouette = mask_edges_with_silhouette, o.mask_dilation_px = mask_dilation_px;
+             o.gmm_components = gmm_components, o.gmm_iterations = gmm_iterations, o.min_std = min_std;
+             o.foreground_odds = foreground_odds;
+             o.validate();
+             return o;
+           }),
+           py::kw_only(), py::arg("edge_threshold") = 20.0, py::arg("blur_ksize") = 7, py::arg("blur_sigma") = 1.5,
+           py::arg("mask_edges_with_silhouette") = false, py::arg("mask_dilation_px") = 5,
+           py::arg("gmm_components") = 3, py::arg("gmm_iterations") = 10, py::arg("min_std") = 6.0,
+           py::arg("foreground_odds") = 1.0)
+      .def_readonly("edge_threshold", &FeatureOptions::edge_threshold)
+      .def_readonly("blur_ksize", &FeatureOptions::blur_ksize)
+      .def_readonly("blur_sigma", &FeatureOptions::blur_sigma)
+      .def_readonly("mask_edges_with_silhouette", &FeatureOptions::mask_edges_with_silhouette)
+      .def_readonly("mask_dilation_px", &FeatureOptions::mask_dilation_px)
+      .def_readonly("gmm_components", &FeatureOptions::gmm_components)
+      .def_readonly("gmm_iterations", &FeatureOptions::gmm_iterations)
+      .def_readonly("min_std", &FeatureOptions::min_std)
+      .def_readonly("foreground_odds", &FeatureOptions::foreground_odds)
+      .def("__repr__", [](const FeatureOptions& o) {
+        std::ostringstream s;
+        s << "FeatureOptions(edge_threshold=" << o.edge_threshold << ", blur_ksize=" << o.blur_ksize
+          << ", blur_sigma=" << o.blur_sigma << ", mask_edges_with_silhouette="
+          << (o.mask_edges_with_silhouette ? "True" : "False") << ", mask_dilation_px=" << o.mask_dilation_px
+          << ", gmm_components=" << o.gmm_components << ", gmm_iterations=" << o.gmm_iterations
+          << ", min_std=" << o.min_std << ", foreground_odds=" << o.foreground_odds << ")";
+        return s.str();
+      });
+
+  py::class_<Observation, std::shared_ptr<Observation>>(m, "Observation", "One frame's feature maps, all cameras.")
+      .def(py::init([](const py::list& edges, const py::list& silhouettes) {
+             if (edges.size() != silhouettes.size() || edges.empty())
+               throw py::value_error("Observation: need one edge and one silhouette map per camera");
+             auto obs = std::make_shared<Observation>();
+             for (std::size_t c = 0; c < edges.size(); ++c) {
+               const auto e = checked_image(edges[c], "edge_maps[" + std::to_string(c) + "]", false);
+               const auto s = checked_image(silhouettes[c], "silhouette_maps[" + std::to_string(c) + "]", false);
+               if (e.shape(0) != s.shape(0) || e.shape(1) != s.shape(1))
+                 throw py::value_error("Observation: camera " + std::to_string(c) + ": map sizes differ");
+               FeatureMaps f;
+               f.width = static_cast<int>(e.shape(1)), f.height = static_cast<int>(e.shape(0));
+               f.edge.assign(e.data(), e.data() + e.size());
+               f.silhouette.assign(s.data(), s.data() + s.size());
+               obs->cameras.push_back(std::move(f));
+             }
+             return obs;
+           }),
+           py::arg("edge_maps"), py::arg("silhouette_maps"),
+           "From ready-made uint8 maps (255 = edge / foreground), one (H, W) array per camera.")
+      .def_property_readonly("cameras", [](const Observation& o) { return o.cameras.size(); })
+      .def("edge_map", [](const Observation& o, int c) {
+        const auto& f = o.cameras.at(c);
+        return map_array(f.edge, f.width, f.height);
+      }, py::arg("camera"), "(H, W) uint8 edge distance map (255 on an edge)")
+      .def("silhouette_map", [](const Observation& o, int c) {
+        const auto& f = o.cameras.at(c);
+        return map_array(f.silhouette, f.width, f.height);
+      }, py::arg("camera"), "(H, W) uint8 foreground map (255 foreground, 0 background)");
+
+  py::class_<Extractor>(m, "FeatureExtractor", "Builds Observations from images; learns one background model per camera.")
+      .def(py::init([](const std::vector<std::pair<int, int>>& sizes, const FeatureOptions& options, int threads) {
+             return new Extractor{FeatureExtractor(static_cast<int>(sizes.size()), options, threads), sizes};
+           }),
+           py::arg("sizes"), py::arg("options") = FeatureOptions(), py::arg("threads") = 0,
+           "sizes: (width, height) per camera, (0, 0) for any")
+      .def_property_readonly("options", [](const Extractor& e) { return e.core.options(); })
+      .def("learn_background", [](Extractor& e, int c, const py::handle& frames) {
+        if (c < 0 || c >= e.core.cameras()) throw py::value_error("camera " + std::to_string(c) + " out of range");
+        const std::string who = "background frames of camera " + std::to_string(c);
+        if (!py::isinstance<py::array>(frames)) throw py::value_error(who + ": expected a uint8 array (k, H, W[, 3])");
+        py::array a = py::reinterpret_borrow<py::array>(frames);
+        if (a.ndim() < 3 || a.ndim() > 4 || a.shape(0) == 0)
+          throw py::value_error(who + ": expected a non-empty array (k, H, W[, 3])");
+        std::vector<py::array_t<std::uint8_t>> held;
+        std::vector<ImageView> views;
+        for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+          held.push_back(checked_image(a[py::int_(i)], who));
+          views.push_back(view_of(held.back()));
+          check_size(e, c, views.back(), who);
+        }
+        py::gil_scoped_release release;
+        e.core.learn_background(c, views);
+      }, py::arg("camera"), py::arg("frames"))
+      .def("has_background", [](const Extractor& e, int c) { return e.core.has_background(c); })
+      .def("background_model", [](const Extractor& e, int c) {
+        const BackgroundModel& b = e.core.background(c);
+        const py::ssize_t K = b.components(), C = b.channels(), H = b.height(), W = b.width();
+        auto as = [&](const std::vector<float>& v, std::vector<py::ssize_t> shape) {
+          py::array_t<float> out(shape);
+          std::copy(v.begin(), v.end(), out.mutable_data());
+          return out;
+        };
+        return py::dict(py::arg("means") = as(b.means(), {K, C, H, W}), py::arg("stds") = as(b.stds(), {K, C, H, W}),
+                        py::arg("weights") = as(b.weights(), {K, H, W}));
+      }, py::arg("camera"), "per-pixel mixture: means, stds (K, C, H, W), weights (K, H, W)")
+      .def("extract", [](const Extractor& e, const py::list& images, const py::object& masks) {
+        const int C = e.core.cameras();
+        if (static_cast<int>(images.size()) != C)
+          throw py::value_error("images: expected " + std::to_string(C) + " images (one per camera), got " +
+                                std::to_string(images.size()));
+        std::vector<py::array_t<std::uint8_t>> held;
+        std::vector<ImageView> views;
+        std::vector<const std::uint8_t*> mask_ptrs(C, nullptr);
+        for (int c = 0; c < C; ++c) {
+          const std::string who = "images[" + std::to_string(c) + "] (camera " + std::to_string(c) + ")";
+          held.push_back(checked_image(images[c], who));
+          views.push_back(view_of(held.back()));
+          check_size(e, c, views.back(), who);
+        }
+        if (!masks.is_none()) {
+          const py::list ml = masks.cast<py::list>();
+          if (static_cast<int>(ml.size()) != C) throw py::value_error("masks: expected one entry per camera");
+          for (int c = 0; c < C; ++c) {
+            if (ml[c].is_none()) continue;
+            const std::string who = "masks[" + std::to_string(c) + "] (camera " + std::to_string(c) + ")";
+            held.push_back(checked_image(ml[c], who, false));
+            if (held.back().shape(0) != views[c].height || held.back().shape(1) != views[c].width)
+              throw py::value_error(who + ": mask size differs from the image");
+            mask_ptrs[c] = held.back().data();
+          }
+        }
+        for (int c = 0; c < C; ++c)
+          if (!mask_ptrs[c] && !e.core.has_background(c))
+            throw py::value_error("camera " + std::to_string(c) + ": no background model learned and no mask given");
+        std::shared_ptr<Observation> obs;
+        {
+          py::gil_scoped_release release;
+          obs = std::make_shared<Observation>(e.core.extract(views, mask_ptrs));
+        }
+        return obs;
+      }, py::arg("images"), py::arg("masks") = py::none(),
+         "images: one uint8 (H, W) or (H, W, 3) RGB array per camera; masks: None or per camera a uint8 mask "
+         "(non-zero = foreground) or None to use the learned background model");
+}
+
+}  // namespace swarmtrack::bindings

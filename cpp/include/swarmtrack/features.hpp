@@ -1,0 +1,102 @@
+// Per-camera image features of the paper's section 2.2: the edge distance map and the silhouette
+// (foreground) map, built with OpenCV. Maps are compact uint8 arrays: 255 is "on an edge" /
+// "foreground", 0 is "no edge" / "background"; the likelihood reads p = value / 255.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace swarmtrack {
+
+class ThreadPool;
+
+struct FeatureOptions {
+  // Edges: Sobel gradient magnitude / 4 (about the height of a step edge in grey levels) above
+  // edge_threshold is an edge; the binary edge map is blurred with a Gaussian (blur_ksize, blur_sigma)
+  // and scaled so that a one-pixel line has value 1 (clipped to [0, 1]).
+  double edge_threshold = 20.0;
+  int blur_ksize = 7;
+  double blur_sigma = 1.5;
+  // Keep only edges within mask_dilation_px of the silhouette (against background clutter).
+  bool mask_edges_with_silhouette = false;
+  int mask_dilation_px = 5;
+  // Silhouettes: a per-pixel Gaussian mixture learned from background frames, against a uniform
+  // foreground density 1/256 per channel; foreground when foreground_odds * uniform exceeds the
+  // most likely background component (the max-component form of the mixture).
+  int gmm_components = 3;
+  int gmm_iterations = 10;
+  double min_std = 6.0;  // grey levels; floor of each component's standard deviation
+  double foreground_odds = 1.0;
+
+  void validate() const;  // throws std::invalid_argument naming the option
+};
+
+// A read-only view of one uint8 image, (height, width, channels) row-major, channels 1 or 3 (RGB).
+struct ImageView {
+  const std::uint8_t* data = nullptr;
+  int width = 0, height = 0, channels = 1;
+};
+
+struct FeatureMaps {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> edge;        // height * width
+  std::vector<std::uint8_t> silhouette;  // height * width
+};
+
+// One frame's features, all cameras.
+struct Observation {
+  std::vector<FeatureMaps> cameras;
+};
+
+// Per-pixel Gaussian mixture of the background of one camera (learned once; classification is cheap).
+class BackgroundModel {
+ public:
+  // frames: k images of identical size and channels.
+  BackgroundModel(const std::vector<ImageView>& frames, const FeatureOptions& options, ThreadPool& pool);
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int channels() const { return channels_; }
+  int components() const { return components_; }
+  // out[i] = 255 where the image is foreground, else 0.
+  void classify(const ImageView& image, std::uint8_t* out) const;
+  // Per-pixel parameters, planar: mean[k][c][pixel], std[k][c][pixel], weight[k][pixel].
+  const std::vector<float>& means() const { return mean_; }
+  const std::vector<float>& stds() const { return std_; }
+  const std::vector<float>& weights() const { return weight_; }
+
+ private:
+  int width_, height_, channels_, components_;
+  std::vector<float> mean_, std_, weight_;
+  std::vector<float> inv_var_, tau_;  // d^2 <= tau[k][pixel] means component k claims the pixel
+};
+
+class FeatureExtractor {
+ public:
+  FeatureExtractor(int cameras, const FeatureOptions& options, int threads = 0);
+  ~FeatureExtractor();
+  const FeatureOptions& options() const { return options_; }
+  int cameras() const { return static_cast<int>(background_.size()); }
+
+  void learn_background(int camera, const std::vector<ImageView>& frames);
+  bool has_background(int camera) const { return background_.at(camera) != nullptr; }
+  const BackgroundModel& background(int camera) const;
+
+  // All cameras of one frame. masks: per camera a ready-made foreground mask (non-zero = foreground)
+  // or nullptr to classify with the learned background model.
+  Observation extract(const std::vector<ImageView>& images,
+                      const std::vector<const std::uint8_t*>& masks) const;
+
+ private:
+  FeatureOptions options_;
+  std::vector<std::unique_ptr<BackgroundModel>> background_;
+  std::unique_ptr<ThreadPool> pool_;
+};
+
+// The edge distance map of one greyscale image (uint8, height * width); silhouette may be null.
+void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& options,
+                       const std::uint8_t* silhouette, std::uint8_t* out);
+// RGB to grey exactly as OpenCV's fixed-point conversion.
+void rgb_to_grey(const ImageView& image, std::uint8_t* out);
+
+}  // namespace swarmtrack

@@ -1,0 +1,86 @@
+// The edge + silhouette image likelihood of the paper's section 2.2 (Eq. 1-3), batch-evaluated.
+//
+// For each camera c and limb: the limb's two occluding-contour lines are found on the end ellipses of
+// its cone (the points where the surface is tangent to the viewing ray), projected with full lens
+// distortion, and sampled every edge_step_px pixels (at the centres of equal steps); a grid of points
+// every silhouette_grid_px pixels is laid inside the projected limb (the quadrilateral of the four
+// contour end points). Then
+//   w_e(c) = mean over edge samples of (1 - p_e)^2        (Eq. 1)
+//   w_s(c) = mean over silhouette samples of (1 - p_s)^2  (Eq. 2)
+//   log w  = -sum_c (w_e(c) + w_s(c))                     (Eq. 3)
+// with p = map value / 255 at the nearest pixel. A sample outside the image counts as p = 0 (no edge,
+// background). A limb with a contour end point behind the camera or beyond the range where the lens
+// model is monotonic counts as outside, with one sample per contour line and one silhouette sample.
+// Sample counts per line are capped at twice the image diagonal over the step.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "swarmtrack/body_model.hpp"
+#include "swarmtrack/camera.hpp"
+#include "swarmtrack/features.hpp"
+
+namespace swarmtrack {
+
+struct LikelihoodOptions {
+  double edge_step_px = 5.0;         // Brown/PARSEC density: an edge sample every 5 px
+  double silhouette_grid_px = 10.0;  // and a 10 x 10 px silhouette grid
+  bool use_edges = true;
+  bool use_silhouettes = true;
+  // Drop samples that fall inside the projection of a nearer, non-adjacent limb.
+  bool self_occlusion = false;
+  int threads = 0;  // 0: all hardware threads
+
+  void validate() const;  // throws std::invalid_argument naming the option
+};
+
+// Sample points of one pose, for plots and cross-checks: per camera, per limb, pixel coordinates.
+struct SamplePoints {
+  // [camera][limb] -> flat (u, v) pairs
+  std::vector<std::array<std::vector<double>, kLimbs>> edge, silhouette;
+  // Whether each sample counted (false: hidden by self-occlusion); same layout, one flag per point.
+  std::vector<std::array<std::vector<char>, kLimbs>> edge_used, silhouette_used;
+};
+
+class Likelihood {
+ public:
+  Likelihood(const BodyModel& model, const std::vector<Camera>& cameras, const LikelihoodOptions& options);
+  ~Likelihood();
+
+  const LikelihoodOptions& options() const { return options_; }
+  const BodyModel& model() const { return model_; }
+  int cameras() const { return static_cast<int>(cameras_.size()); }
+  int threads() const;
+
+  // Throws std::invalid_argument when the camera count or a map size does not match the cameras.
+  void set_observation(std::shared_ptr<const Observation> observation);
+  bool has_observation() const { return observation_ != nullptr; }
+
+  double evaluate_one(const double* q, Workspace& ws) const;
+  // (n, 31) -> out[n]; parallel over poses, identical results for any thread count.
+  void evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const;
+  // Per camera (w_e, w_s) and sample counts (n_e, n_s) of one pose: out is cameras x 4.
+  void terms(const double* q, double* out) const;
+  SamplePoints sample_points(const double* q) const;
+
+ private:
+  template <typename Sink>
+  double evaluate_with(const double* q, Workspace& ws, Sink& sink) const;
+  void require_observation() const;
+
+  BodyModel model_;
+  std::vector<Camera> cameras_;
+  std::vector<Eigen::Vector3d> centres_;
+  std::vector<double> max_r2_;
+  LikelihoodOptions options_;
+  std::shared_ptr<const Observation> observation_;
+  std::unique_ptr<ThreadPool> pool_;
+};
+
+// Largest r^2 = x^2 + y^2 of normalised coordinates up to which the radial distortion r (1 + k1 r^2 +
+// k2 r^4 + k3 r^6) still grows; beyond it the lens model folds back and points cannot be trusted.
+double monotonic_distortion_r2(const Camera& camera);
+
+}  // namespace swarmtrack

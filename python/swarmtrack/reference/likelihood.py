@@ -1,0 +1,182 @@
+"""NumPy reference of the edge + silhouette likelihood (paper Eq. 1-3), vectorised over poses.
+
+Mirrors cpp/src/likelihood.cpp: the same contour points, sample positions, counts and rules for
+samples outside the image, behind the camera and hidden by nearer limbs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from swarmtrack.reference import body as ref_body
+from swarmtrack.reference.camera import MIN_DEPTH
+
+MISS = ((1 - np.arange(256) / 255.0) ** 2).astype(np.float32)  # (1 - p)^2 per map value
+ADJACENT = ref_body.ADJACENT_LIMBS | {(b, a) for a, b in ref_body.ADJACENT_LIMBS}
+
+
+def monotonic_distortion_r2(dist):
+    k1, k2, _, _, k3 = dist
+    r2 = 100.0 * np.arange(1, 100001) / 100000
+    bad = np.flatnonzero(1 + r2 * (3 * k1 + r2 * (5 * k2 + r2 * 7 * k3)) <= 0)
+    return 100.0 if len(bad) == 0 else (0.0 if bad[0] == 0 else r2[bad[0] - 1])
+
+
+class CameraModel:
+    """The projection parameters of one camera, read from a swarmtrack.Camera."""
+
+    def __init__(self, cam):
+        self.fx, self.fy, self.cx, self.cy, self.alpha = cam.fx, cam.fy, cam.cx, cam.cy, cam.alpha
+        self.dist = np.array(cam.dist, dtype=float)
+        self.R, self.T = np.array(cam.R), np.array(cam.T)
+        self.centre = -self.R.T @ self.T
+        self.max_r2 = monotonic_distortion_r2(self.dist)
+
+    def project(self, X):
+        """(..., 3) world -> (..., 2) pixels, (...) usable (in front and inside the lens model's range)."""
+        c = X @ self.R.T + self.T
+        front = c[..., 2] >= MIN_DEPTH
+        z = np.where(front, c[..., 2], 1.0)
+        x, y = c[..., 0] / z, c[..., 1] / z
+        r2 = x * x + y * y
+        k1, k2, p1, p2, k3 = self.dist
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+        uv = np.stack([self.fx * (xd + self.alpha * yd) + self.cx, self.fy * yd + self.cy], axis=-1)
+        return uv, front & (r2 <= self.max_r2), c[..., 2]
+
+
+def limb_views(frames, limbs, cone_lengths, cam):
+    """Contour end points of every limb: a0, a1 (bottom), b0, b1 (top) as (n, 10, 2), depths, usable."""
+    R, t = frames[:, :, :3, :3], frames[:, :, :3, 3]          # (n, 10, 3, 3), (n, 10, 3)
+    ends, depth, ok = [], [], np.ones(frames.shape[:2], dtype=bool)
+    for e, radius_col in ((0, 0), (1, 1)):
+        centre = t + (cone_lengths * e)[None, :, None] * R[..., 2]
+        view = centre - cam.centre
+        a = limbs[:, radius_col] * limbs[:, 2]
+        b = limbs[:, radius_col] * limbs[:, 3]
+        dx = np.einsum("nlk,nlk->nl", R[..., 0], view)
+        dy = np.einsum("nlk,nlk->nl", R[..., 1], view)
+        ct, st = dy * a, -dx * b
+        norm = np.hypot(ct, st)
+        safe = np.where(norm > 0, norm, 1.0)
+        ct, st = np.where(norm > 0, ct / safe, 1.0), np.where(norm > 0, st / safe, 0.0)
+        offset = (a * ct)[..., None] * R[..., 0] + (b * st)[..., None] * R[..., 1]
+        plus, ok_p, _ = cam.project(centre + offset)
+        minus, ok_m, _ = cam.project(centre - offset)
+        ok &= ok_p & ok_m
+        ends += [plus, minus]
+        depth.append((centre @ cam.R.T + cam.T)[..., 2])
+    return ends, depth, ok
+
+
+def _count(length, step, cap):
+    return np.clip(np.ceil(length / step), 1, cap).astype(np.int64)
+
+
+def _lookup(map_, u, v):
+    H, W = map_.shape
+    inside = (u >= -0.5) & (v >= -0.5) & (u < W - 0.5) & (v < H - 0.5)
+    ui = np.where(inside, u + 0.5, 0).astype(np.int64)
+    vi = np.where(inside, v + 0.5, 0).astype(np.int64)
+    return np.where(inside, MISS[map_[vi, ui]], np.float32(1.0))
+
+
+def _inside_quad(quad, u, v):
+    """quad: (m, 4, 2) in loop order; u, v: (m,)."""
+    pos = np.zeros(len(u), dtype=int)
+    neg = np.zeros(len(u), dtype=int)
+    for i in range(4):
+        p, q = quad[:, i], quad[:, (i + 1) % 4]
+        cross = (q[:, 0] - p[:, 0]) * (v - p[:, 1]) - (q[:, 1] - p[:, 1]) * (u - p[:, 0])
+        pos += cross > 0
+        neg += cross < 0
+    return (pos == 4) | (neg == 4)
+
+
+def _samples_on_segments(p0, p1, counts):
+    """Points at fractions (k + 0.5) / n along each segment; returns pose index, t, u, v (flat)."""
+    owner = np.repeat(np.arange(len(counts)), counts)
+    k = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    n = counts[owner]
+    t = (k + 0.5) / n
+    step = (p1 - p0)[owner] / n[:, None]
+    uv = p0[owner] + (k + 0.5)[:, None] * step
+    return owner, t, uv[:, 0], uv[:, 1]
+
+
+def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_px=5.0,
+                   silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
+                   return_terms=False):
+    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 4): w_e, w_s, n_e, n_s."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    n = len(poses)
+    frames = ref_body.limb_frames(poses, body.lengths)
+    limbs = np.asarray(body.limbs)
+    cone = ref_body.limb_lengths(body.lengths)
+    terms = np.zeros((n, len(cameras), 4))
+    for c, camera in enumerate(cameras):
+        cam = CameraModel(camera)
+        emap, smap = np.asarray(edge_maps[c]), np.asarray(silhouette_maps[c])
+        H, W = emap.shape
+        cap = int(np.ceil(2 * np.hypot(W, H) / min(edge_step_px, silhouette_grid_px)))
+        (a0, a1, b0, b1), (za, zb), ok = limb_views(frames, limbs, cone, cam)
+        quads = np.stack([a0, b0, b1, a1], axis=2)                     # (n, 10, 4, 2)
+        mean_depth = 0.5 * (za + zb)
+        sums = {"edge": np.zeros(n), "sil": np.zeros(n)}
+        counts = {"edge": np.zeros(n), "sil": np.zeros(n)}
+
+        def hidden(pose_idx, limb, u, v, depth):
+            out = np.zeros(len(u), dtype=bool)
+            if not self_occlusion:
+                return out
+            for m in range(10):
+                if m == limb or (limb, m) in ADJACENT:
+                    continue
+                near = ok[pose_idx, m] & (mean_depth[pose_idx, m] < depth)
+                out |= near & _inside_quad(quads[pose_idx, m], u, v)
+            return out
+
+        def accumulate(kind, map_, pose_idx, limb, u, v, depth):
+            skip = hidden(pose_idx, limb, u, v, depth)
+            keep = ~skip
+            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, u[keep], v[keep]).astype(np.float64))
+            np.add.at(counts[kind], pose_idx[keep], 1)
+
+        for limb in range(10):
+            good = np.flatnonzero(ok[:, limb])
+            bad = ~ok[:, limb]
+            sums["edge"][bad] += 2
+            counts["edge"][bad] += 2
+            sums["sil"][bad] += 1
+            counts["sil"][bad] += 1
+            if len(good) == 0:
+                continue
+            A0, A1, B0, B1 = a0[good, limb], a1[good, limb], b0[good, limb], b1[good, limb]
+            dA, dB = za[good, limb], zb[good, limb]
+            if use_edges:
+                for p0, p1 in ((A0, B0), (A1, B1)):
+                    cnt = _count(np.hypot(*(p1 - p0).T), edge_step_px, cap)
+                    owner, t, u, v = _samples_on_segments(p0, p1, cnt)
+                    accumulate("edge", emap, good[owner], limb, u, v, dA[owner] + t * (dB[owner] - dA[owner]))
+            if use_silhouettes:
+                length = np.hypot(*(0.5 * (B0 + B1 - A0 - A1)).T)
+                width = 0.5 * (np.hypot(*(A0 - A1).T) + np.hypot(*(B0 - B1).T))
+                na = _count(length, silhouette_grid_px, cap)
+                nw = _count(width, silhouette_grid_px, cap)
+                # Rows across the limb at t = (i + 0.5) / na, then nw points along each row.
+                row_owner, t, _, _ = _samples_on_segments(A0, B0, na)
+                left = A0[row_owner] + t[:, None] * (B0 - A0)[row_owner]
+                right = A1[row_owner] + t[:, None] * (B1 - A1)[row_owner]
+                depth = dA[row_owner] + t * (dB[row_owner] - dA[row_owner])
+                owner, s, u, v = _samples_on_segments(left, right, nw[row_owner])
+                # _samples_on_segments steps with (k + 0.5) * (p1 - p0) / n; the core uses p0 + s (p1 - p0).
+                seg = right - left
+                u = left[owner, 0] + s * seg[owner, 0]
+                v = left[owner, 1] + s * seg[owner, 1]
+                accumulate("sil", smap, good[row_owner[owner]], limb, u, v, depth[owner])
+        we = np.where(counts["edge"] > 0, sums["edge"] / np.maximum(counts["edge"], 1), 0) if use_edges else np.zeros(n)
+        ws = np.where(counts["sil"] > 0, sums["sil"] / np.maximum(counts["sil"], 1), 0) if use_silhouettes else np.zeros(n)
+        terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"]], axis=1)
+    loglik = -(terms[:, :, 0] + terms[:, :, 1]).sum(axis=1)
+    return (loglik, terms) if return_terms else loglik

@@ -1,0 +1,137 @@
+"""The likelihood: the C++ core against the NumPy reference for every option, its shape on a clean
+frame, determinism over threads, and bad input."""
+import numpy as np
+import pytest
+
+import swarmtrack as st
+from swarmtrack.reference.likelihood import log_likelihood
+
+from scene import Scene
+
+
+@pytest.fixture(scope="module")
+def scene(body):
+    return Scene(body, seed=2, n_cameras=4, width=320, height=240)
+
+
+@pytest.fixture(scope="module")
+def observation(scene):
+    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
+    for c, bg in enumerate(scene.backgrounds):
+        fx.learn_background(c, bg)
+    return fx.extract(scene.images)
+
+
+def _maps(obs, n):
+    return [obs.edge_map(c) for c in range(n)], [obs.silhouette_map(c) for c in range(n)]
+
+
+def _perturbed(body, pose, rng, n, scale):
+    q = pose + rng.normal(size=(n, 31)) * body.motion_std * scale
+    return np.clip(q, body.lower, body.upper)
+
+
+@pytest.mark.parametrize("options", [
+    dict(),
+    dict(edge_step_px=2.0, silhouette_grid_px=4.0),
+    dict(use_edges=False),
+    dict(use_silhouettes=False),
+    dict(self_occlusion=True),
+], ids=["default", "dense", "silhouette-only", "edges-only", "self-occlusion"])
+def test_matches_reference(scene, observation, body, options):
+    lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options))
+    lik.set_observation(observation)
+    rng = np.random.default_rng(0)
+    poses = np.concatenate([_perturbed(body, scene.pose, rng, 150, 3.0), _perturbed(body, scene.pose, rng, 50, 30.0)])
+    cpp = lik.evaluate(poses)
+    ref, terms = log_likelihood(poses, body, scene.cameras, *_maps(observation, 4), return_terms=True, **options)
+    # Same samples and sums; only the forward kinematics differ in rounding (1e-13 mm), which could move a
+    # sample across a pixel boundary: allow a rare tiny difference.
+    np.testing.assert_allclose(cpp, ref, rtol=0, atol=1e-9)
+    for i in (0, 17, 160):
+        np.testing.assert_allclose(lik.terms(poses[i]), terms[i], atol=1e-9)
+
+
+def test_sample_points_are_where_the_limbs_are(scene, observation, body):
+    lik = st.Likelihood(body, scene.cameras)
+    lik.set_observation(observation)
+    pts = lik.sample_points(scene.pose)
+    terms = lik.terms(scene.pose)
+    for c in range(4):
+        n_edge = sum(len(p) for p, _ in pts["edge"][c])
+        n_sil = sum(len(p) for p, _ in pts["silhouette"][c])
+        assert (n_edge, n_sil) == (terms[c, 2], terms[c, 3])
+        sil = observation.silhouette_map(c)
+        uv = np.concatenate([p for p, _ in pts["silhouette"][c]])
+        u, v = np.round(uv).astype(int).T
+        inside = (u >= 0) & (v >= 0) & (u < 320) & (v < 240)
+        assert sil[v[inside], u[inside]].mean() > 0.95 * 255  # the true pose's grid lies on the silhouette
+
+
+def test_true_pose_beats_perturbed_poses(scene, observation, body):
+    lik = st.Likelihood(body, scene.cameras)
+    lik.set_observation(observation)
+    rng = np.random.default_rng(1)
+    truth = lik.evaluate(scene.pose[None])[0]
+    for scale in (3.0, 10.0):
+        others = lik.evaluate(_perturbed(body, scene.pose, rng, 300, scale))
+        assert truth > np.percentile(others, 99), scale
+    # Moving the whole body by 10 cm costs edge fit in every view, and silhouette fit overall (a view
+    # looking along the motion may keep its silhouette term).
+    moved = scene.pose.copy()
+    moved[4] += 100
+    t_true, t_moved = lik.terms(scene.pose), lik.terms(moved)
+    assert np.all(t_moved[:, 0] > t_true[:, 0])
+    assert t_moved[:, 1].sum() > t_true[:, 1].sum() + 0.5
+    assert -1e-12 <= -truth <= 8  # 4 cameras x (w_e + w_s), each in [0, 1]
+
+
+def test_results_do_not_depend_on_thread_count(scene, observation, body):
+    poses = _perturbed(body, scene.pose, np.random.default_rng(2), 1000, 5.0)
+    out = []
+    for threads in (1, 2, 3):
+        lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
+        lik.set_observation(observation)
+        assert lik.threads == threads
+        out.append(lik.evaluate(poses))
+    np.testing.assert_array_equal(out[0], out[1])
+    np.testing.assert_array_equal(out[0], out[2])
+
+
+def test_outside_and_behind_the_camera_never_nan(scene, observation, body):
+    lik = st.Likelihood(body, scene.cameras)
+    lik.set_observation(observation)
+    far = scene.pose.copy()
+    far[3] = 9000  # outside every image (and behind some cameras)
+    for c in range(4):
+        centre = scene.cameras[c].centre
+        at_camera = scene.pose.copy()
+        at_camera[3:6] = centre  # the body around the camera centre: partly behind it
+        vals = lik.evaluate(np.stack([far, at_camera]))
+        assert np.all(np.isfinite(vals))
+    terms = lik.terms(far)
+    assert np.all(terms[:, :2] <= 1.0 + 1e-12) and np.all(terms[:, :2] >= 0.99)
+
+
+def test_bad_input(scene, observation, body):
+    lik = st.Likelihood(body, scene.cameras)
+    with pytest.raises(ValueError, match="set_observation first"):
+        lik.evaluate(scene.pose[None])
+    lik.set_observation(observation)
+    with pytest.raises(ValueError, match="poses.*NaN"):
+        lik.evaluate(np.full((1, 31), np.nan))
+    with pytest.raises(ValueError, match="poses.*shape"):
+        lik.evaluate(np.zeros((2, 30)))
+    small = st.Likelihood(body, scene.cameras[:3])
+    with pytest.raises(ValueError, match="observation has 4 cameras, the likelihood 3"):
+        small.set_observation(observation)
+    edge, sil = _maps(observation, 4)
+    wrong = st.Observation([e[:, :100].copy() for e in edge], [s[:, :100].copy() for s in sil])
+    with pytest.raises(ValueError, match="camera 0: maps are 100x240, camera is 320x240"):
+        lik.set_observation(wrong)
+    with pytest.raises(ValueError, match="edge_step_px"):
+        st.LikelihoodOptions(edge_step_px=0)
+    # Out-of-limit poses are evaluated: the search decides what to do with them.
+    out = scene.pose.copy()
+    out[9] = 1.0
+    assert np.isfinite(lik.evaluate(out[None])[0])
