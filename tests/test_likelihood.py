@@ -102,7 +102,7 @@ def test_outside_and_behind_the_camera_never_nan(scene, observation, body):
     lik = st.Likelihood(body, scene.cameras)
     lik.set_observation(observation)
     far = scene.pose.copy()
-    far[3] = 9000  # outside every image (and behind some cameras)
+    far[5] = -50000  # 50 m below the floor: outside every image
     for c in range(4):
         centre = scene.cameras[c].centre
         at_camera = scene.pose.copy()
