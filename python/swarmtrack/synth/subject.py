@@ -114,6 +114,11 @@ def make_subject(seed=0, body: BodyModel | None = None, variation=1.0, colour_rn
     cap(HEAD, -30, 0.4 * L17, (46, 50), (44, 48), "skin")
     cap(HEAD, L17 - 115, L17 - 115, (98, 80, 115), (98, 80, 115), "skin", f0=12, f1=12)
     cap(HEAD, L17 - 100, L17 - 100, (92, 84, 104), (92, 84, 104), "hair", f0=-14, f1=-14, hl=False)
+    # Whatever the girth, the skull reaches the model's head top (the ground-truth marker) and no further.
+    for k, inset in ((-2, 0.97), (-1, 0.85)):
+        limb_k, c0, c1, r0, r1, mat, hl = parts[k]
+        a = L17 - inset * r0[2]
+        parts[k] = (limb_k, (c0[0], c0[1], a), (c1[0], c1[1], a), r0, r1, mat, hl)
     for side, (thigh, shin, uarm, farm) in ((1, (L_THIGH, L_SHIN, L_UARM, L_FARM)),
                                             (-1, (R_THIGH, R_SHIN, R_UARM, R_FARM))):
         Lt, Ls = L[2 if side > 0 else 6], L[3 if side > 0 else 7]
