@@ -112,6 +112,10 @@ class SkeletonClip:
                 base[:, j, a] = np.interp(tau + t0, self.times, self.positions[:, j, a])
         if not self.loop:
             return base
+        # Close the loop: mocap cycles never end exactly where they start, so spread the mismatch between
+        # the last frame and the (moved) first frame linearly over the cycle; no jump at the seam.
+        closing = (self.positions[0] @ Rz.T + d) - self.positions[-1]
+        base += (tau / D)[:, None, None] * np.nan_to_num(closing)[None]
         # Apply the per-cycle transform k times (k may be negative for negative times).
         for kk in np.unique(k):
             M, off = np.eye(3), np.zeros(3)
