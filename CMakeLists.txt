@@ -46,6 +46,7 @@ endif()
 if(SWARMTRACK_BENCH)
   add_executable(swarmtrack_bench bench/bench_main.cpp)
   target_link_libraries(swarmtrack_bench PRIVATE swarmtrack_core)
+  target_include_directories(swarmtrack_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
   if(SWARMTRACK_PYTHON)
     # Shipped inside the package so `swarmtrack bench` can run it: <site-packages>/swarmtrack/bin/.
     install(TARGETS swarmtrack_bench RUNTIME DESTINATION swarmtrack/bin)

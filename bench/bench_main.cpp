@@ -15,7 +15,10 @@
 
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/camera.hpp"
+#include "swarmtrack/features.hpp"
+#include "swarmtrack/likelihood.hpp"
 #include "swarmtrack/thread_pool.hpp"
+#include "bench_scene.hpp"
 
 using namespace swarmtrack;
 
@@ -100,6 +103,52 @@ int main(int argc, char** argv) {
   std::printf("  \"forward_kinematics\": {\"threads_1_poses_per_s\": %.0f, \"threads_2_poses_per_s\": %.0f, "
               "\"speedup_2_over_1\": %.3f},\n", fk[0], fk[1], fk[1] / fk[0]);
   std::printf("  \"projection\": {\"threads_1_points_per_s\": %.0f, \"threads_2_points_per_s\": %.0f, "
-              "\"speedup_2_over_1\": %.3f}\n}\n", proj[0], proj[1], proj[1] / proj[0]);
+              "\"speedup_2_over_1\": %.3f},\n", proj[0], proj[1], proj[1] / proj[0]);
+
+  // Features and likelihood on the default setting: 4 cameras, 644x488, default options, 1000 poses.
+  const bench::Scene scene = bench::make_scene(model);
+  std::vector<ImageView> images;
+  for (const auto& im : scene.images) images.push_back(bench::view(im));
+  double features_ms[2];
+  std::shared_ptr<const Observation> obs;
+  for (int k = 0; k < 2; ++k) {
+    FeatureExtractor fx(4, FeatureOptions(), thread_counts[k]);
+    for (int c = 0; c < 4; ++c) {
+      std::vector<ImageView> bg;
+      for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
+      fx.learn_background(c, bg);
+    }
+    const std::vector<const std::uint8_t*> no_masks(4, nullptr);
+    features_ms[k] = 1e3 * median_seconds(repeats, [&] { obs = std::make_shared<Observation>(fx.extract(images, no_masks)); });
+  }
+  const int n_lik = 1000;
+  RowMatrixXd lik_poses(n_lik, kDof);
+  {
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int i = 0; i < n_lik; ++i)
+      for (int d = 0; d < kDof; ++d)
+        lik_poses(i, d) = std::clamp(scene.pose[d] + 2 * model.pose_parameters().motion_std[d] * normal(rng),
+                                     model.pose_parameters().lower[d], model.pose_parameters().upper[d]);
+  }
+  double evals[2], samples = 0;
+  std::vector<double> out(n_lik);
+  for (int k = 0; k < 2; ++k) {
+    LikelihoodOptions lo;
+    lo.threads = thread_counts[k];
+    Likelihood lik(model, scene.cameras, lo);
+    lik.set_observation(obs);
+    evals[k] = n_lik / median_seconds(repeats, [&] { lik.evaluate(lik_poses, out.data()); });
+    std::vector<double> terms(4 * 4);
+    lik.terms(scene.pose.data(), terms.data());
+    samples = 0;
+    for (int c = 0; c < 4; ++c) samples += terms[4 * c + 2] + terms[4 * c + 3];
+  }
+  std::printf("  \"features_ms_per_frame\": %.3f,\n  \"features_ms_per_frame_threads_2\": %.3f,\n",
+              features_ms[0], features_ms[1]);
+  std::printf("  \"likelihood\": {\"cpp_threads_1_evals_per_s\": %.0f, \"cpp_threads_2_evals_per_s\": %.0f, "
+              "\"speedup_2_over_1\": %.3f, \"us_per_evaluation_per_core\": %.3f, \"samples_per_evaluation\": %.0f, "
+              "\"poses\": %d, \"cameras\": 4, \"image\": \"644x488\"}\n}\n",
+              evals[0], evals[1], evals[1] / evals[0], 1e6 / evals[0], samples, n_lik);
   return 0;
 }

@@ -26,20 +26,4 @@ def random_valid_poses(body, n, rng):
     return np.ascontiguousarray(np.concatenate(out)[:n])
 
 
-def look_at_camera(rng, width=644, height=488, distortion=True, skew=0.0):
-    """A camera about 4 m from the origin, 1.5 m high, looking at the subject's centre."""
-    angle = rng.uniform(0, 2 * np.pi)
-    centre = np.array([4000 * np.cos(angle), 4000 * np.sin(angle), 1500 + rng.uniform(-300, 300)])
-    target = np.array([0, 0, 1000.0]) + rng.normal(size=3) * 100
-    z = target - centre
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0, 0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.stack([x, y, z])
-    f = rng.uniform(700, 900)
-    dist = np.array([rng.uniform(-0.3, -0.1), rng.uniform(0, 0.15), rng.uniform(-2e-3, 2e-3),
-                     rng.uniform(-2e-3, 2e-3), rng.uniform(-0.02, 0.02)]) if distortion else np.zeros(5)
-    return st.Camera(fx=f, fy=f * rng.uniform(0.98, 1.02), cx=width / 2 + rng.uniform(-10, 10),
-                     cy=height / 2 + rng.uniform(-10, 10), alpha=skew, dist=dist, R=R, T=-R @ centre,
-                     width=width, height=height)
+from swarmtrack.reference.scene import look_at_camera  # noqa: E402,F401 - shared with the benchmarks

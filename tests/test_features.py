@@ -5,7 +5,7 @@ import pytest
 import swarmtrack as st
 from swarmtrack.reference import features as ref
 
-from scene import Scene
+from swarmtrack.reference.scene import Scene
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["grey", "colour"])

@@ -6,7 +6,7 @@ import pytest
 import swarmtrack as st
 from swarmtrack.reference.likelihood import log_likelihood
 
-from scene import Scene
+from swarmtrack.reference.scene import Scene
 
 
 @pytest.fixture(scope="module")

@@ -12,17 +12,17 @@ namespace {
 
 using Eigen::Vector3d;
 
-// (1 - v / 255)^2 for every map value v.
+// (1 - v / 255)^2 = (255 - v)^2 / 65025: summed as exact integers (any order gives the same sum),
+// divided once per camera.
 struct SquaredMissTable {
-  float value[256];
+  std::uint32_t value[256];
   SquaredMissTable() {
-    for (int v = 0; v < 256; ++v) {
-      const double p = v / 255.0;
-      value[v] = static_cast<float>((1 - p) * (1 - p));
-    }
+    for (int v = 0; v < 256; ++v) value[v] = static_cast<std::uint32_t>((255 - v) * (255 - v));
   }
 };
 const SquaredMissTable kMiss;
+constexpr std::uint32_t kMissOutside = 255 * 255;  // p = 0
+constexpr double kMissScale = 255.0 * 255.0;
 
 // One limb as seen by one camera: contour end points in pixels, axis depths, visibility.
 struct LimbView {
@@ -59,15 +59,14 @@ struct RecordingSink {
   }
 };
 
-inline float miss_at(const std::uint8_t* map, int w, int h, double u, double v) {
+inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, double u, double v) {
   if (u >= -0.5 && v >= -0.5 && u < w - 0.5 && v < h - 0.5)
     return kMiss.value[map[static_cast<int>(v + 0.5) * w + static_cast<int>(u + 0.5)]];
-  return 1.f;  // outside the image: no edge, background
+  return kMissOutside;  // outside the image: no edge, background
 }
 
-// Pixel of a world point, false when behind the camera or where the lens model folds back.
-inline bool project_checked(const Camera& cam, double max_r2, const Vector3d& world, double& u, double& v) {
-  const Vector3d c = cam.p_in_cam(world);
+// Pixel of a point in camera coordinates, false when behind the camera or where the lens model folds back.
+inline bool project_camera_point(const Camera& cam, double max_r2, const Vector3d& c, double& u, double& v) {
   if (!(c.z() >= Camera::kMinDepth)) return false;
   const double x = c.x() / c.z(), y = c.y() / c.z();
   if (x * x + y * y > max_r2) return false;
@@ -148,6 +147,10 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
                                   std::to_string(p.width) + "x" + std::to_string(p.height));
   }
   observation_ = std::move(obs);
+  caps_.clear();
+  for (const FeatureMaps& m : observation_->cameras)
+    caps_.push_back(static_cast<int>(std::ceil(2 * std::sqrt(double(m.width) * m.width + double(m.height) * m.height) /
+                                               std::min(options_.edge_step_px, options_.silhouette_grid_px))));
 }
 
 void Likelihood::require_observation() const {
@@ -162,95 +165,120 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
   double total = 0;
   for (int c = 0; c < cameras(); ++c) {
     const Camera& cam = cameras_[c];
+    const Eigen::Matrix3d& Rc = cam.params().R;
+    const Vector3d& Tc = cam.params().T;
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
-    const int cap = static_cast<int>(std::ceil(2 * std::hypot(W, H) / std::min(options_.edge_step_px,
-                                                                                 options_.silhouette_grid_px)));
-    const Vector3d& eye = centres_[c];
+    const int cap = caps_[c];
     LimbView views[kLimbs];
     for (int l = 0; l < kLimbs; ++l) {
-      const RigidFrame& f = ws.limb[l];
+      // The limb frame in camera coordinates: the camera sits at the origin, so a point is its own ray.
+      const Eigen::Matrix3d R = Rc * ws.limb[l].R;
+      const Vector3d t = Rc * ws.limb[l].t + Tc;
       const LimbShape& s = shape.limbs[l];
       LimbView& lv = views[l];
       const double z[2] = {0.0, model_.cone_length(l)}, r[2] = {s.bottom_radius, s.top_radius};
       double* out[2][4] = {{&lv.a0u, &lv.a0v, &lv.a1u, &lv.a1v}, {&lv.b0u, &lv.b0v, &lv.b1u, &lv.b1v}};
       double depth[2];
-      lv.ok = true;
+      bool ok = true;
       for (int e = 0; e < 2; ++e) {
-        const Vector3d centre = f.t + z[e] * f.R.col(2);
-        const Vector3d view = centre - eye;
+        const Vector3d centre = t + z[e] * R.col(2);
         // Tangency of the viewing ray on the end ellipse (a cos t, b sin t): (cos t, sin t) ~ (dy a, -dx b).
         const double a = r[e] * s.x_scale, b = r[e] * s.y_scale;
-        const double dx = f.R.col(0).dot(view), dy = f.R.col(1).dot(view);
+        const double dx = R.col(0).dot(centre), dy = R.col(1).dot(centre);
         double ct = dy * a, st = -dx * b;
-        const double norm = std::hypot(ct, st);
+        const double norm = std::sqrt(ct * ct + st * st);
         if (norm > 0) ct /= norm, st /= norm; else ct = 1, st = 0;
-        const Vector3d offset = (a * ct) * f.R.col(0) + (b * st) * f.R.col(1);
-        lv.ok = lv.ok && project_checked(cam, max_r2_[c], centre + offset, *out[e][0], *out[e][1]) &&
-                project_checked(cam, max_r2_[c], centre - offset, *out[e][2], *out[e][3]);
-        depth[e] = cam.p_in_cam(centre).z();
+        const Vector3d offset = (a * ct) * R.col(0) + (b * st) * R.col(1);
+        ok &= project_camera_point(cam, max_r2_[c], centre + offset, *out[e][0], *out[e][1]);
+        ok &= project_camera_point(cam, max_r2_[c], centre - offset, *out[e][2], *out[e][3]);
+        depth[e] = centre.z();
       }
+      lv.ok = ok;
       lv.depth_a = depth[0], lv.depth_b = depth[1], lv.mean_depth = 0.5 * (depth[0] + depth[1]);
     }
 
     auto hidden = [&](int l, double u, double v, double depth) {
-      if (!occlusion) return false;
       for (int m = 0; m < kLimbs; ++m)
         if (m != l && !model_.adjacent(l, m) && views[m].ok && views[m].mean_depth < depth &&
             inside_quad(views[m], u, v))
           return true;
       return false;
     };
+    // One sample's (255 - v)^2; the bounds check is skipped when the whole segment or quad is inside.
+    const std::uint8_t* edge_map = maps.edge.data();
+    const std::uint8_t* sil_map = maps.silhouette.data();
+    auto sample = [&](const std::uint8_t* map, bool checked, double u, double v) -> std::uint32_t {
+      if (checked) return miss_at(map, W, H, u, v);
+      return kMiss.value[map[static_cast<int>(v + 0.5) * W + static_cast<int>(u + 0.5)]];
+    };
+    auto in_image = [&](double u, double v) { return u >= -0.5 && v >= -0.5 && u < W - 0.5 && v < H - 0.5; };
 
-    double edge_sum = 0, sil_sum = 0;
+    std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
     for (int l = 0; l < kLimbs; ++l) {
       const LimbView& lv = views[l];
       if (!lv.ok) {  // behind the camera or outside the lens model: counts as outside
-        edge_sum += 2, edge_n += 2, sil_sum += 1, sil_n += 1;
+        edge_sum += 2 * kMissOutside, edge_n += 2, sil_sum += kMissOutside, sil_n += 1;
         continue;
       }
+      const bool a0_in = in_image(lv.a0u, lv.a0v), a1_in = in_image(lv.a1u, lv.a1v);
+      const bool b0_in = in_image(lv.b0u, lv.b0v), b1_in = in_image(lv.b1u, lv.b1v);
       if (options_.use_edges) {
         const double lines[2][4] = {{lv.a0u, lv.a0v, lv.b0u, lv.b0v}, {lv.a1u, lv.a1v, lv.b1u, lv.b1v}};
-        for (const auto& ln : lines) {
+        const bool checked[2] = {!(a0_in && b0_in), !(a1_in && b1_in)};
+        for (int side = 0; side < 2; ++side) {
+          const double* ln = lines[side];
           const double du = ln[2] - ln[0], dv = ln[3] - ln[1];
-          const int n = capped_count(std::hypot(du, dv), options_.edge_step_px, cap);
+          const int n = capped_count(std::sqrt(du * du + dv * dv), options_.edge_step_px, cap);
           const double su = du / n, sv = dv / n;
+          if (!occlusion && !Sink::kRecords) {
+            for (int k = 0; k < n; ++k) edge_sum += sample(edge_map, checked[side], ln[0] + (k + 0.5) * su, ln[1] + (k + 0.5) * sv);
+            edge_n += n;
+            continue;
+          }
           for (int k = 0; k < n; ++k) {
-            const double t = (k + 0.5) / n;
             const double u = ln[0] + (k + 0.5) * su, v = ln[1] + (k + 0.5) * sv;
-            const bool skip = hidden(l, u, v, lv.depth_a + t * (lv.depth_b - lv.depth_a));
+            const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (k + 0.5) / n * (lv.depth_b - lv.depth_a));
             if (Sink::kRecords) sink.edge(c, l, u, v, !skip);
             if (skip) continue;
-            edge_sum += miss_at(maps.edge.data(), W, H, u, v);
+            edge_sum += sample(edge_map, checked[side], u, v);
             ++edge_n;
           }
         }
       }
       if (options_.use_silhouettes) {
-        const double len = std::hypot(0.5 * (lv.b0u + lv.b1u - lv.a0u - lv.a1u), 0.5 * (lv.b0v + lv.b1v - lv.a0v - lv.a1v));
-        const double width = 0.5 * (std::hypot(lv.a0u - lv.a1u, lv.a0v - lv.a1v) + std::hypot(lv.b0u - lv.b1u, lv.b0v - lv.b1v));
-        const int na = capped_count(len, options_.silhouette_grid_px, cap);
-        const int nw = capped_count(width, options_.silhouette_grid_px, cap);
+        const double mu = 0.5 * (lv.b0u + lv.b1u - lv.a0u - lv.a1u), mv = 0.5 * (lv.b0v + lv.b1v - lv.a0v - lv.a1v);
+        const double wa = std::sqrt((lv.a0u - lv.a1u) * (lv.a0u - lv.a1u) + (lv.a0v - lv.a1v) * (lv.a0v - lv.a1v));
+        const double wb = std::sqrt((lv.b0u - lv.b1u) * (lv.b0u - lv.b1u) + (lv.b0v - lv.b1v) * (lv.b0v - lv.b1v));
+        const int na = capped_count(std::sqrt(mu * mu + mv * mv), options_.silhouette_grid_px, cap);
+        const int nw = capped_count(0.5 * (wa + wb), options_.silhouette_grid_px, cap);
+        const bool checked = !(a0_in && a1_in && b0_in && b1_in);
         for (int i = 0; i < na; ++i) {
+          // Row i across the limb at t = (i + 0.5) / na, from the "+" contour to the "-" contour.
           const double t = (i + 0.5) / na;
           const double lu = lv.a0u + t * (lv.b0u - lv.a0u), lvv = lv.a0v + t * (lv.b0v - lv.a0v);
           const double ru = lv.a1u + t * (lv.b1u - lv.a1u), rv = lv.a1v + t * (lv.b1v - lv.a1v);
+          const double su = (ru - lu) / nw, sv = (rv - lvv) / nw;
+          if (!occlusion && !Sink::kRecords) {
+            for (int j = 0; j < nw; ++j) sil_sum += sample(sil_map, checked, lu + (j + 0.5) * su, lvv + (j + 0.5) * sv);
+            sil_n += nw;
+            continue;
+          }
           const double depth = lv.depth_a + t * (lv.depth_b - lv.depth_a);
           for (int j = 0; j < nw; ++j) {
-            const double s = (j + 0.5) / nw;
-            const double u = lu + s * (ru - lu), v = lvv + s * (rv - lvv);
-            const bool skip = hidden(l, u, v, depth);
+            const double u = lu + (j + 0.5) * su, v = lvv + (j + 0.5) * sv;
+            const bool skip = occlusion && hidden(l, u, v, depth);
             if (Sink::kRecords) sink.silhouette(c, l, u, v, !skip);
             if (skip) continue;
-            sil_sum += miss_at(maps.silhouette.data(), W, H, u, v);
+            sil_sum += sample(sil_map, checked, u, v);
             ++sil_n;
           }
         }
       }
     }
-    const double we = options_.use_edges && edge_n ? edge_sum / edge_n : 0.0;
-    const double wsil = options_.use_silhouettes && sil_n ? sil_sum / sil_n : 0.0;
+    const double we = options_.use_edges && edge_n ? static_cast<double>(edge_sum) / (kMissScale * edge_n) : 0.0;
+    const double wsil = options_.use_silhouettes && sil_n ? static_cast<double>(sil_sum) / (kMissScale * sil_n) : 0.0;
     sink.camera(c, we, wsil, static_cast<double>(edge_n), static_cast<double>(sil_n));
     total += we + wsil;
   }

@@ -76,6 +76,7 @@ class Likelihood {
   std::vector<double> max_r2_;
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
+  std::vector<int> caps_;  // per camera: the most samples on one line
   std::unique_ptr<ThreadPool> pool_;
 };
 

@@ -10,7 +10,9 @@ import numpy as np
 from swarmtrack.reference import body as ref_body
 from swarmtrack.reference.camera import MIN_DEPTH
 
-MISS = ((1 - np.arange(256) / 255.0) ** 2).astype(np.float32)  # (1 - p)^2 per map value
+# (1 - p)^2 = (255 - v)^2 / 255^2 per map value v: sums stay exact integers, divided once per camera.
+MISS = (255 - np.arange(256)) ** 2
+MISS_OUTSIDE = 255 * 255
 ADJACENT = ref_body.ADJACENT_LIMBS | {(b, a) for a, b in ref_body.ADJACENT_LIMBS}
 
 
@@ -79,7 +81,7 @@ def _lookup(map_, u, v):
     inside = (u >= -0.5) & (v >= -0.5) & (u < W - 0.5) & (v < H - 0.5)
     ui = np.where(inside, u + 0.5, 0).astype(np.int64)
     vi = np.where(inside, v + 0.5, 0).astype(np.int64)
-    return np.where(inside, MISS[map_[vi, ui]], np.float32(1.0))
+    return np.where(inside, MISS[map_[vi, ui]], MISS_OUTSIDE)
 
 
 def _inside_quad(quad, u, v):
@@ -123,7 +125,7 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
         (a0, a1, b0, b1), (za, zb), ok = limb_views(frames, limbs, cone, cam)
         quads = np.stack([a0, b0, b1, a1], axis=2)                     # (n, 10, 4, 2)
         mean_depth = 0.5 * (za + zb)
-        sums = {"edge": np.zeros(n), "sil": np.zeros(n)}
+        sums = {"edge": np.zeros(n, dtype=np.int64), "sil": np.zeros(n, dtype=np.int64)}
         counts = {"edge": np.zeros(n), "sil": np.zeros(n)}
 
         def hidden(pose_idx, limb, u, v, depth):
@@ -140,15 +142,15 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
         def accumulate(kind, map_, pose_idx, limb, u, v, depth):
             skip = hidden(pose_idx, limb, u, v, depth)
             keep = ~skip
-            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, u[keep], v[keep]).astype(np.float64))
+            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, u[keep], v[keep]))
             np.add.at(counts[kind], pose_idx[keep], 1)
 
         for limb in range(10):
             good = np.flatnonzero(ok[:, limb])
             bad = ~ok[:, limb]
-            sums["edge"][bad] += 2
+            sums["edge"][bad] += 2 * MISS_OUTSIDE
             counts["edge"][bad] += 2
-            sums["sil"][bad] += 1
+            sums["sil"][bad] += MISS_OUTSIDE
             counts["sil"][bad] += 1
             if len(good) == 0:
                 continue
@@ -169,14 +171,11 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                 left = A0[row_owner] + t[:, None] * (B0 - A0)[row_owner]
                 right = A1[row_owner] + t[:, None] * (B1 - A1)[row_owner]
                 depth = dA[row_owner] + t * (dB[row_owner] - dA[row_owner])
-                owner, s, u, v = _samples_on_segments(left, right, nw[row_owner])
-                # _samples_on_segments steps with (k + 0.5) * (p1 - p0) / n; the core uses p0 + s (p1 - p0).
-                seg = right - left
-                u = left[owner, 0] + s * seg[owner, 0]
-                v = left[owner, 1] + s * seg[owner, 1]
+                owner, _, u, v = _samples_on_segments(left, right, nw[row_owner])
                 accumulate("sil", smap, good[row_owner[owner]], limb, u, v, depth[owner])
-        we = np.where(counts["edge"] > 0, sums["edge"] / np.maximum(counts["edge"], 1), 0) if use_edges else np.zeros(n)
-        ws = np.where(counts["sil"] > 0, sums["sil"] / np.maximum(counts["sil"], 1), 0) if use_silhouettes else np.zeros(n)
+        scale = 255.0 * 255.0
+        we = np.where(counts["edge"] > 0, sums["edge"] / (scale * np.maximum(counts["edge"], 1)), 0) if use_edges else np.zeros(n)
+        ws = np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0) if use_silhouettes else np.zeros(n)
         terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"]], axis=1)
     loglik = -(terms[:, :, 0] + terms[:, :, 1]).sum(axis=1)
     return (loglik, terms) if return_terms else loglik

@@ -1,4 +1,4 @@
-"""A small clean synthetic multi-camera frame for likelihood tests: the body's cones painted over a
+"""A small clean synthetic multi-camera frame for likelihood tests and benchmarks: the body's cones painted over a
 textured background, plus background frames. Independent of the C++ sampling code."""
 import cv2
 import numpy as np
@@ -6,7 +6,26 @@ import numpy as np
 from swarmtrack.reference import body as ref_body
 from swarmtrack.reference.likelihood import CameraModel, limb_views
 
-from conftest import look_at_camera
+
+
+def look_at_camera(rng, width=644, height=488, distortion=True, skew=0.0):
+    """A camera about 4 m from the origin, 1.5 m high, looking at the subject's centre."""
+    from swarmtrack.camera import Camera
+    angle = rng.uniform(0, 2 * np.pi)
+    centre = np.array([4000 * np.cos(angle), 4000 * np.sin(angle), 1500 + rng.uniform(-300, 300)])
+    target = np.array([0, 0, 1000.0]) + rng.normal(size=3) * 100
+    z = target - centre
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0, 0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z])
+    f = rng.uniform(700, 900) * width / 644
+    dist = np.array([rng.uniform(-0.3, -0.1), rng.uniform(0, 0.15), rng.uniform(-2e-3, 2e-3),
+                     rng.uniform(-2e-3, 2e-3), rng.uniform(-0.02, 0.02)]) if distortion else np.zeros(5)
+    return Camera(fx=f, fy=f * rng.uniform(0.98, 1.02), cx=width / 2 + rng.uniform(-10, 10),
+                  cy=height / 2 + rng.uniform(-10, 10), alpha=skew, dist=dist, R=R, T=-R @ centre,
+                  width=width, height=height)
 
 
 def textured_background(rng, width, height, colour=False):
@@ -44,12 +63,7 @@ class Scene:
         self.pose = body.default_pose()
         self.pose[2] = rng.uniform(-np.pi, np.pi)
         self.pose[[16, 22]] = 0.35  # arms away from the torso
-        self.cameras = []
-        for c in range(n_cameras):
-            cam = look_at_camera(rng, width=width, height=height)
-            self.cameras.append(cam.__class__(fx=cam.fx * width / 644, fy=cam.fy * width / 644, cx=width / 2,
-                                              cy=height / 2, dist=cam.dist, R=cam.R, T=cam.T,
-                                              width=width, height=height))
+        self.cameras = [look_at_camera(rng, width=width, height=height) for _ in range(n_cameras)]
         self.images, self.backgrounds = [], []
         for cam in self.cameras:
             bg = textured_background(rng, width, height, colour)
