@@ -23,7 +23,7 @@ if(SWARMTRACK_SANITIZE)
 endif()
 
 # The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
-file(GLOB SWARMTRACK_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+file(GLOB_RECURSE SWARMTRACK_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 add_library(swarmtrack_core STATIC ${SWARMTRACK_CORE_SOURCES})
 target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)

@@ -9,6 +9,7 @@ void bind_body_model(py::module_& m);
 void bind_camera(py::module_& m);
 void bind_features(py::module_& m);
 void bind_likelihood(py::module_& m);
+void bind_trackers(py::module_& m);
 }  // namespace swarmtrack::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -18,4 +19,5 @@ PYBIND11_MODULE(_core, m) {
   swarmtrack::bindings::bind_camera(m);
   swarmtrack::bindings::bind_features(m);
   swarmtrack::bindings::bind_likelihood(m);
+  swarmtrack::bindings::bind_trackers(m);
 }

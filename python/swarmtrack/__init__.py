@@ -6,8 +6,11 @@ from swarmtrack._core import FeatureExtractor, FeatureOptions, Likelihood, Likel
 from swarmtrack.body import BodyModel
 from swarmtrack.camera import Camera
 from swarmtrack.errors import FormatError
+from swarmtrack.trackers import (APF, APSOPF, PF, PSOPF, ApfOptions, ApsoOptions, Estimate, PfOptions, PsoOptions,
+                                 Tracker, make_tracker)
 from swarmtrack import datasets
 
 __version__ = "0.1.0"
-__all__ = ["BodyModel", "Camera", "FeatureExtractor", "FeatureOptions", "FormatError", "Likelihood",
-           "LikelihoodOptions", "Observation", "datasets", "__version__"]
+__all__ = ["APF", "APSOPF", "ApfOptions", "ApsoOptions", "BodyModel", "Camera", "Estimate", "FeatureExtractor",
+           "FeatureOptions", "FormatError", "Likelihood", "LikelihoodOptions", "Observation", "PF", "PSOPF",
+           "PfOptions", "PsoOptions", "Tracker", "datasets", "make_tracker", "__version__"]

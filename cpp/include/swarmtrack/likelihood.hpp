@@ -53,6 +53,8 @@ class Likelihood {
   const BodyModel& model() const { return model_; }
   int cameras() const { return static_cast<int>(cameras_.size()); }
   int threads() const;
+  // The persistent worker pool, shared with the search for its per-particle work.
+  ThreadPool& pool() const { return *pool_; }
 
   // Throws std::invalid_argument when the camera count or a map size does not match the cameras.
   void set_observation(std::shared_ptr<const Observation> observation);

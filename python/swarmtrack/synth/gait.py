@@ -64,9 +64,10 @@ def walk_circle(body: BodyModel, n_frames: int, fps=60.0, seed=0, radius=1100.0,
     cadence = (0.9 + 0.06 * (speed - 1)) * (1 + 0.04 * v * noise["cadence"](s))             # strides / s
 
     # The turn: u goes 0 -> 1 over the turn window; the walking direction along the circle is cos(pi u).
-    if turn and n_frames > 10:
-        T = s[-1]
-        t0, dur = 0.45 * T, min(1.2, 0.3 * T)
+    # A real turn takes about 1.2 s whatever the sequence length; sequences too short for one walk on.
+    T = s[-1] if n_frames > 1 else 0.0
+    if turn and T >= 2.4:
+        t0, dur = 0.45 * T, 1.2
         x = np.clip((s - t0) / dur, 0, 1)
         u = x * x * (3 - 2 * x)
     else:

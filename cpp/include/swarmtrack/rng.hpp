@@ -1,0 +1,75 @@
+// Counter-based random numbers (Philox4x32-10, Salmon et al. 2011): every draw is a pure function
+// of (seed, frame, particle, iteration, stream, attempt, index), so results do not depend on the
+// thread count or on the order in which particles are processed, and the NumPy reference can
+// reproduce them exactly.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace swarmtrack {
+
+using Philox4x32 = std::array<std::uint32_t, 4>;
+
+inline Philox4x32 philox4x32_10(Philox4x32 ctr, std::uint32_t k0, std::uint32_t k1) {
+  for (int round = 0; round < 10; ++round) {
+    const std::uint64_t p0 = std::uint64_t{0xD2511F53u} * ctr[0];
+    const std::uint64_t p1 = std::uint64_t{0xCD9E8D57u} * ctr[2];
+    ctr = {static_cast<std::uint32_t>(p1 >> 32) ^ ctr[1] ^ k0, static_cast<std::uint32_t>(p1),
+           static_cast<std::uint32_t>(p0 >> 32) ^ ctr[3] ^ k1, static_cast<std::uint32_t>(p0)};
+    k0 += 0x9E3779B9u;
+    k1 += 0xBB67AE85u;
+  }
+  return ctr;
+}
+
+// What a draw is for: separate streams never share numbers.
+enum class Stream : std::uint32_t {
+  kPropagate = 1,   // diffusion noise of a particle
+  kResample = 2,    // systematic resampling offset
+  kVelocity = 3,    // r1, r2, r3 of a PSO velocity
+  kReplace = 4,     // choice of a valid particle to replace an invalid one
+  kCrossover = 5,   // APF crossover decisions
+};
+
+class CounterRng {
+ public:
+  explicit CounterRng(std::uint64_t seed) : k0_(static_cast<std::uint32_t>(seed)), k1_(static_cast<std::uint32_t>(seed >> 32)) {}
+
+  // Four uniforms in (0, 1) of block `block`.
+  std::array<double, 4> uniforms(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+                                 std::uint32_t attempt, std::uint32_t block) const {
+    const Philox4x32 x = philox4x32_10(
+        {frame, particle, iteration, (static_cast<std::uint32_t>(stream) << 24) | ((attempt & 0xFFu) << 16) | (block & 0xFFFFu)},
+        k0_, k1_);
+    constexpr double scale = 1.0 / 4294967296.0;
+    return {(x[0] + 0.5) * scale, (x[1] + 0.5) * scale, (x[2] + 0.5) * scale, (x[3] + 0.5) * scale};
+  }
+
+  double uniform(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+                 std::uint32_t attempt = 0) const {
+    return uniforms(frame, particle, iteration, stream, attempt, 0)[0];
+  }
+
+  // n standard normals by Box-Muller on consecutive uniform pairs: block b gives normals 4b .. 4b + 3.
+  void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+               std::uint32_t attempt, double* out, int n) const {
+    constexpr double two_pi = 6.283185307179586;
+    for (int b = 0; 4 * b < n; ++b) {
+      const auto u = uniforms(frame, particle, iteration, stream, attempt, static_cast<std::uint32_t>(b));
+      for (int pair = 0; pair < 2; ++pair) {
+        const double r = std::sqrt(-2.0 * std::log(u[2 * pair]));
+        const double a = two_pi * u[2 * pair + 1];
+        const int i = 4 * b + 2 * pair;
+        if (i < n) out[i] = r * std::cos(a);
+        if (i + 1 < n) out[i + 1] = r * std::sin(a);
+      }
+    }
+  }
+
+ private:
+  std::uint32_t k0_, k1_;
+};
+
+}  // namespace swarmtrack

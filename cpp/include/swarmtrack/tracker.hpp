@@ -1,0 +1,91 @@
+// The common tracker interface: a search strategy over the shared likelihood, hard prior and motion
+// model. `initialise` sets the start; `step(observation)` runs one frame and returns an Estimate.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "swarmtrack/body_model.hpp"
+#include "swarmtrack/likelihood.hpp"
+#include "swarmtrack/rng.hpp"
+
+namespace swarmtrack {
+
+// Learned from training data: P_0 = max_abs_diff ("the maximum expected movement of each parameter
+// over one time step") and the standard deviation of the inter-frame difference.
+struct MotionPrior {
+  PoseVector max_abs_diff = PoseVector::Zero();
+  PoseVector std = PoseVector::Zero();
+  void validate() const;
+};
+
+enum class Dynamics { kFirstOrder, kZeroOrder };
+
+// Options every strategy has.
+struct CommonOptions {
+  std::uint64_t seed = 0;
+  int budget = 1000;                      // likelihood evaluations per frame
+  Dynamics dynamics = Dynamics::kFirstOrder;
+  int max_redraws = 20;                   // PF/APF: redraws of an invalid particle's noise before keeping its parent
+  void validate() const;
+};
+
+struct Estimate {
+  int frame = 0;
+  RowMatrixXd particles;                  // (N, 31): particles (PF, APF) or personal bests (PSO variants)
+  Eigen::VectorXd weights;                // normalised
+  Eigen::VectorXd log_likelihoods;
+  PoseVector mean_pose = PoseVector::Zero();
+  PoseVector best_pose = PoseVector::Zero();
+  double best_log_likelihood = 0;
+  long evaluations = 0;
+  int iterations = 0;                     // PSO iterations or APF layers used
+  std::vector<double> betas, survival_rates;  // APF: per layer
+  std::vector<double> best_per_iteration;     // PSO: global best log-likelihood after each iteration
+  double ess = 0;                          // effective sample size of the weights
+  double seconds = 0, likelihood_seconds = 0;
+};
+
+class Tracker {
+ public:
+  Tracker(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const CommonOptions& common);
+  virtual ~Tracker();
+  virtual std::string name() const = 0;
+  virtual int particle_count() const = 0;
+
+  // One start pose (1 x 31, copied to every particle) or a particle set (N x 31). Throws
+  // std::invalid_argument when a pose is out of limits or self-intersecting.
+  void initialise(const RowMatrixXd& poses);
+  Estimate step(std::shared_ptr<const Observation> observation);
+  int frame() const { return frame_; }
+  const Likelihood& likelihood() const { return *likelihood_; }
+
+ protected:
+  // The strategy's frame search; `shift` is the motion model's predicted change of the pose.
+  virtual void search(const PoseVector& shift, Estimate& out) = 0;
+  virtual void reset(const RowMatrixXd& particles) = 0;
+
+  // Helpers shared by the strategies.
+  void evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estimate& out);
+  void validity(const RowMatrixXd& poses, std::vector<char>& valid) const;
+  // parent + shift + scale .* N(0, 1) per particle, redrawn while invalid (then the parent is kept).
+  void propagate(const RowMatrixXd& parents, const PoseVector& shift, const PoseVector& scale, std::uint32_t iteration,
+                 RowMatrixXd& out) const;
+  static void normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights);
+  static PoseVector weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights);
+  // Systematic resampling: N indices drawn with one uniform of stream kResample.
+  std::vector<int> resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const;
+
+  std::shared_ptr<Likelihood> likelihood_;
+  const BodyModel& model_;
+  MotionPrior prior_;
+  CommonOptions common_;
+  CounterRng rng_;
+  int frame_ = 0;
+  bool initialised_ = false;
+  PoseVector last_mean_ = PoseVector::Zero(), previous_mean_ = PoseVector::Zero();
+  bool has_previous_ = false;
+};
+
+}  // namespace swarmtrack

@@ -1,0 +1,38 @@
+#include "swarmtrack/search/sequential_pso.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace swarmtrack {
+
+void PsoOptions::validate() const {
+  swarm.validate();
+  if (!(chi > 0 && chi <= 1)) throw std::invalid_argument("chi must be in (0, 1]");
+  if (!(c1 >= 0 && c2 >= 0)) throw std::invalid_argument("c1 and c2 must be >= 0");
+}
+
+SequentialPSO::SequentialPSO(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const PsoOptions& options)
+    : SwarmTracker(std::move(likelihood), prior, options.swarm), options_(options) {
+  options.validate();
+}
+
+void SequentialPSO::update_velocity(int n, const RowMatrixXd& x, const RowMatrixXd& pbest, const PoseVector& gbest,
+                                    RowMatrixXd& v) const {
+  const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
+  for (int i = 0; i < x.rows(); ++i)
+    for (int b = 0; 4 * b < 2 * kDof; ++b) {
+      const auto u = rng_.uniforms(frame, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
+                                   Stream::kVelocity, 0, static_cast<std::uint32_t>(b));
+      for (int k = 0; k < 4; ++k) {
+        const int j = 4 * b + k;  // uniforms 0..30 for the cognitive term, 31..61 for the social term
+        if (j >= 2 * kDof) break;
+        const int d = j % kDof;
+        if (j < kDof)
+          v(i, d) = options_.chi * (v(i, d) + options_.c1 * u[k] * (pbest(i, d) - x(i, d)));
+        else
+          v(i, d) += options_.chi * options_.c2 * u[k] * (gbest[d] - x(i, d));
+      }
+    }
+}
+
+}  // namespace swarmtrack

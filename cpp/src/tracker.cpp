@@ -1,0 +1,160 @@
+#include "swarmtrack/tracker.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "swarmtrack/thread_pool.hpp"
+
+namespace swarmtrack {
+
+namespace {
+const char* dof_name(int d) {
+  static const char* names[kDof] = {
+      "pelvis rotation x", "pelvis rotation y", "pelvis rotation z", "pelvis x", "pelvis y", "pelvis z",
+      "left hip x", "left hip y", "left hip z", "left knee", "right hip x", "right hip y", "right hip z",
+      "right knee", "left clavicle x", "left clavicle y", "left shoulder x", "left shoulder y",
+      "left shoulder z", "left elbow", "right clavicle x", "right clavicle y", "right shoulder x",
+      "right shoulder y", "right shoulder z", "right elbow", "thorax y", "thorax z", "head x", "head y",
+      "head z"};
+  return names[d];
+}
+}  // namespace
+
+void MotionPrior::validate() const {
+  for (int d = 0; d < kDof; ++d)
+    if (!(std::isfinite(max_abs_diff[d]) && max_abs_diff[d] >= 0 && std::isfinite(std[d]) && std[d] >= 0))
+      throw std::invalid_argument("motion prior: DOF " + std::to_string(d) + " needs finite non-negative values");
+}
+
+void CommonOptions::validate() const {
+  if (budget < 1) throw std::invalid_argument("budget must be at least 1 evaluation per frame, got " + std::to_string(budget));
+  if (max_redraws < 0) throw std::invalid_argument("max_redraws must be >= 0");
+}
+
+Tracker::Tracker(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const CommonOptions& common)
+    : likelihood_(std::move(likelihood)), model_(likelihood_->model()), prior_(prior), common_(common), rng_(common.seed) {
+  prior.validate();
+  common.validate();
+}
+
+Tracker::~Tracker() = default;
+
+void Tracker::initialise(const RowMatrixXd& poses) {
+  if (poses.rows() < 1 || poses.cols() != kDof) throw std::invalid_argument("initial pose: expected (1, 31) or (N, 31)");
+  const PoseParameters& p = model_.pose_parameters();
+  Workspace ws;
+  for (Eigen::Index i = 0; i < poses.rows(); ++i) {
+    for (int d = 0; d < kDof; ++d) {
+      const double v = poses(i, d);
+      if (!std::isfinite(v) || v < p.lower[d] || v > p.upper[d]) {
+        std::ostringstream m;
+        m << "initial pose" << (poses.rows() > 1 ? " " + std::to_string(i) : "") << ": DOF " << d << " ("
+          << dof_name(d) << ") = " << v << " is outside its limits [" << p.lower[d] << ", " << p.upper[d] << "]";
+        throw std::invalid_argument(m.str());
+      }
+    }
+    forward_kinematics(model_, poses.row(i).data(), ws);
+    if (self_intersecting(model_, ws))
+      throw std::invalid_argument("initial pose" + (poses.rows() > 1 ? " " + std::to_string(i) : std::string()) +
+                                  ": limbs intersect each other");
+  }
+  RowMatrixXd particles(particle_count(), kDof);
+  for (int i = 0; i < particle_count(); ++i) particles.row(i) = poses.row(i % poses.rows());
+  last_mean_ = particles.colwise().mean().transpose();
+  has_previous_ = false;
+  frame_ = 0;
+  reset(particles);
+  initialised_ = true;
+}
+
+Estimate Tracker::step(std::shared_ptr<const Observation> observation) {
+  if (!initialised_) throw std::invalid_argument(name() + ": call initialise before step");
+  const auto start = std::chrono::steady_clock::now();
+  likelihood_->set_observation(std::move(observation));
+  ++frame_;
+  // First-order dynamics: the last inter-frame change of the estimate, limited to the learned maximum.
+  PoseVector shift = PoseVector::Zero();
+  if (common_.dynamics == Dynamics::kFirstOrder && has_previous_)
+    shift = (last_mean_ - previous_mean_).cwiseMax(-prior_.max_abs_diff).cwiseMin(prior_.max_abs_diff);
+  Estimate out;
+  out.frame = frame_;
+  search(shift, out);
+  Eigen::Index best;
+  out.best_log_likelihood = out.log_likelihoods.maxCoeff(&best);
+  out.best_pose = out.particles.row(best).transpose();
+  out.mean_pose = weighted_mean(out.particles, out.weights);
+  out.ess = 1.0 / out.weights.squaredNorm();
+  previous_mean_ = last_mean_;
+  last_mean_ = out.mean_pose;
+  has_previous_ = true;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+void Tracker::evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estimate& out) {
+  const auto start = std::chrono::steady_clock::now();
+  loglik.resize(poses.rows());
+  likelihood_->evaluate(poses, loglik.data());
+  out.evaluations += poses.rows();
+  out.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Tracker::validity(const RowMatrixXd& poses, std::vector<char>& valid) const {
+  valid.resize(poses.rows());
+  static_assert(sizeof(char) == sizeof(bool), "bool buffer");
+  batch_is_valid(model_, poses, reinterpret_cast<bool*>(valid.data()), likelihood_->pool());
+}
+
+void Tracker::propagate(const RowMatrixXd& parents, const PoseVector& shift, const PoseVector& scale,
+                        std::uint32_t iteration, RowMatrixXd& out) const {
+  out.resize(parents.rows(), kDof);
+  const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
+  likelihood_->pool().run(static_cast<std::size_t>(parents.rows()), [&](std::size_t begin, std::size_t end, int) {
+    Workspace ws;
+    double noise[kDof];
+    for (std::size_t i = begin; i < end; ++i) {
+      const auto parent = parents.row(static_cast<Eigen::Index>(i));
+      bool ok = false;
+      for (int attempt = 0; attempt <= common_.max_redraws && !ok; ++attempt) {
+        rng_.normals(frame, static_cast<std::uint32_t>(i), iteration, Stream::kPropagate, static_cast<std::uint32_t>(attempt),
+                     noise, kDof);
+        for (int d = 0; d < kDof; ++d) out(i, d) = parent[d] + shift[d] + scale[d] * noise[d];
+        ok = within_limits(model_, out.row(i).data());
+        if (ok) {
+          forward_kinematics(model_, out.row(i).data(), ws);
+          ok = !self_intersecting(model_, ws);
+        }
+      }
+      if (!ok) out.row(i) = parent;  // the parent was valid: keep it rather than an impossible pose
+    }
+  }, 16);
+}
+
+void Tracker::normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights) {
+  const double top = loglik.maxCoeff();
+  weights = (beta * (loglik.array() - top)).exp().matrix();
+  weights /= weights.sum();
+}
+
+PoseVector Tracker::weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights) {
+  return (particles.transpose() * weights);
+}
+
+std::vector<int> Tracker::resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const {
+  const double u0 = rng_.uniform(static_cast<std::uint32_t>(frame_), 0, iteration, Stream::kResample);
+  std::vector<int> idx(n);
+  double cumulative = weights[0];
+  int j = 0;
+  const int last = static_cast<int>(weights.size()) - 1;
+  for (int i = 0; i < n; ++i) {
+    const double target = (i + u0) / n;
+    while (target > cumulative && j < last) cumulative += weights[++j];
+    idx[i] = j;
+  }
+  return idx;
+}
+
+}  // namespace swarmtrack
