@@ -1,0 +1,92 @@
+"""`swarmtrack track`: track one sequence with one strategy and write its result folder."""
+from __future__ import annotations
+
+import sys
+import time
+
+from swarmtrack.cli import UserError
+from swarmtrack.cli import options as O
+
+DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
+            "video": False, "plots": True, "quiet": False,
+            "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
+
+EPILOG = """\
+DATASET is a folder in any supported layout (a `swarmtrack synth` sequence, Brown/PARSEC, a HumanEva root
+with --subject/--action/--trial or --partition) or the built-in synthetic default: `synthetic` or e.g.
+`synthetic:frames=60,noise=hard,seed=0` (keys frames, seed, noise, colour, backgrounds).
+
+RESULT_DIR receives result.json (per-frame errors, iterations, evaluations, timings; mean errors; the
+configuration), poses.txt (Brown layout: the weighted-mean pose per frame), best_poses.txt, error.png,
+likelihood.png, motion.bvh, markers.csv/.npz and, with --video, overlay.mp4. Each finished frame is
+logged to progress.jsonl: rerunning the same command after an interruption resumes (the finished frames are
+replayed deterministically and checked, then tracking continues); a finished folder is left as it is; a
+folder of another configuration is refused.
+
+examples:
+  swarmtrack synth data/walk --frames 120
+  swarmtrack track data/walk --algorithm apsopf --seed 1 --out results/walk-apsopf
+  swarmtrack track synthetic:frames=60 --algorithm apf --budget 500 --out results/apf-500 --video
+  swarmtrack track /data/HumanEva --subject S1 --action Walking --trial 1 --cameras C1,C2,C3 \\
+      --algorithm apsopf --out results/s1-walk
+"""
+
+
+def add_parser(sub):
+    p = sub.add_parser("track", help="track one sequence with one strategy",
+                       description="Track a multi-camera sequence with PF, APF, PSOPF or APSOPF, score every frame "
+                                   "against the ground truth (when there is one) and write the result folder.",
+                       epilog=EPILOG, formatter_class=O.RAW)
+    p.add_argument("dataset", metavar="DATASET", help="data set folder or synthetic[:KEY=VALUE,...]")
+    p.add_argument("--algorithm", "-a", metavar="{pf,apf,psopf,apsopf}", help="search strategy (required)")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed of the tracker (default 0)")
+    p.add_argument("--threads", type=int, metavar="T",
+                   help="likelihood threads (default 0: all cores); results do not depend on it")
+    p.add_argument("--out", "-o", metavar="RESULT_DIR", help="result folder (required)")
+    O.common_arguments(p)
+    p.add_argument("--video", action="store_true", default=None,
+                   help="also write overlay.mp4: the tracked model on the (up to 4) views")
+    p.add_argument("--no-plots", dest="plots", action="store_false", default=None,
+                   help="skip error.png and likelihood.png")
+    O.add_dataset_options(p)
+    return p
+
+
+def run(args):
+    from swarmtrack import dataspec
+    from swarmtrack.tracking import check_algorithm, track_sequence
+
+    s = O.resolve(args, "track", DEFAULTS)
+    if not s["algorithm"]:
+        raise UserError("--algorithm is required (pf, apf, psopf or apsopf)")
+    algorithm = check_algorithm(s["algorithm"])
+    if not s["out"]:
+        raise UserError("--out RESULT_DIR is required")
+    budget = O.positive("budget", s["budget"])
+    threads = O.non_negative("threads", s["threads"])
+    frames = O.parse_frames(s["frames"])
+    tracker_options = O.tracker_options(s["option"], [algorithm])
+    load_options = O.load_options(s)
+    O.check_dataset(args.dataset, load_options)
+    quiet = bool(s["quiet"])
+
+    start = time.perf_counter()
+    seq = dataspec.open_dataset(args.dataset, load_options)
+    result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
+                            frames=frames, progress=not quiet, plots=bool(s["plots"]),
+                            dataset=dataspec.canonical(args.dataset, load_options), **tracker_options)
+    if s["video"]:
+        from swarmtrack import overlay
+        from swarmtrack.tracking import poses_of
+        from pathlib import Path
+        overlay.write_video(Path(s["out"]) / "overlay.mp4", seq, [r["frame"] for r in result["frames"]],
+                            {algorithm: poses_of(result)})
+    if not quiet:
+        err = result["mean_error_weighted_mm"]
+        scored = (f"mean error {err:.1f} mm (Eq. 9), {result['mean_error_mm']:.1f} mm (mean pose)"
+                  if err is not None else "no ground truth: not scored")
+        fps = result.get("tracker_fps") or float("nan")
+        print(f"{algorithm} seed {result['seed']}: {result['n_frames']} frames, {scored}, "
+              f"{result['mean_iterations']:.1f} iterations, {result['mean_evaluations']:.0f} evaluations/frame, "
+              f"{fps:.1f} frames/s; wrote {s['out']} ({time.perf_counter() - start:.1f} s)", file=sys.stdout)
+    return 0
