@@ -1,0 +1,174 @@
+"""NumPy reference of one APSOPF frame step and one APF frame step, with the C++ core's random
+streams (Philox4x32-10 keyed by seed; counters (frame, particle, iteration, stream|attempt|block)).
+
+The likelihood and the validity test are passed in as functions, so the step logic is checked on its
+own: the tests use the NumPy reference likelihood and the (separately cross-checked) validity test.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+MASK = np.uint64(0xFFFFFFFF)
+STREAM = {"propagate": 1, "resample": 2, "velocity": 3, "replace": 4, "crossover": 5}
+
+
+def philox4x32_10(counter, key):
+    """counter: (..., 4) integers < 2^32; key: (k0, k1) -> (..., 4) uint64 holding 32-bit outputs."""
+    c = [np.asarray(counter, dtype=np.uint64)[..., i] for i in range(4)]
+    k0, k1 = np.uint64(key[0]), np.uint64(key[1])
+    for _ in range(10):
+        p0 = np.uint64(0xD2511F53) * c[0]
+        p1 = np.uint64(0xCD9E8D57) * c[2]
+        c = [(p1 >> np.uint64(32)) ^ c[1] ^ k0, p1 & MASK, (p0 >> np.uint64(32)) ^ c[3] ^ k1, p0 & MASK]
+        k0 = (k0 + np.uint64(0x9E3779B9)) & MASK
+        k1 = (k1 + np.uint64(0xBB67AE85)) & MASK
+    return np.stack(c, axis=-1)
+
+
+class Streams:
+    def __init__(self, seed):
+        self.key = (int(seed) & 0xFFFFFFFF, (int(seed) >> 32) & 0xFFFFFFFF)
+
+    def uniforms(self, frame, particles, iteration, stream, attempt, block):
+        """(len(particles), 4) uniforms in (0, 1)."""
+        particles = np.asarray(particles)
+        word = (STREAM[stream] << 24) | ((attempt & 0xFF) << 16) | (block & 0xFFFF)
+        ctr = np.stack([np.full(len(particles), frame), particles, np.full(len(particles), iteration),
+                        np.full(len(particles), word)], axis=1)
+        return (philox4x32_10(ctr, self.key).astype(np.float64) + 0.5) / 4294967296.0
+
+    def uniform(self, frame, particles, iteration, stream, attempt=0):
+        return self.uniforms(frame, particles, iteration, stream, attempt, 0)[:, 0]
+
+    def normals(self, frame, particles, iteration, stream, attempt, n):
+        """(len(particles), n) standard normals: Box-Muller on uniform pairs of consecutive blocks."""
+        blocks = [self.uniforms(frame, particles, iteration, stream, attempt, b) for b in range((n + 3) // 4)]
+        u = np.concatenate(blocks, axis=1)
+        r = np.sqrt(-2.0 * np.log(u[:, 0::2]))
+        a = 2 * np.pi * u[:, 1::2]
+        z = np.empty_like(u)
+        z[:, 0::2], z[:, 1::2] = r * np.cos(a), r * np.sin(a)
+        return z[:, :n]
+
+
+def _replace_invalid(x, fallback, valid_fn, streams, frame, iteration):
+    ok = valid_fn(x)
+    good = np.flatnonzero(ok)
+    before = x.copy()
+    for i in np.flatnonzero(~ok):
+        if len(good) == 0:
+            x[i] = fallback[i]
+        else:
+            u = streams.uniform(frame, [i], iteration, "replace")[0]
+            x[i] = before[good[min(len(good) - 1, int(u * len(good)))]]
+    return x
+
+
+def _normalise(loglik, beta=1.0):
+    w = np.exp(beta * (loglik - loglik.max()))
+    return w / w.sum()
+
+
+def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, particles=50, budget=1000,
+                alpha0=0.8, beta0=0.5, p0_scale=1.0, clamp_fraction=1 / 3, early_stop=True, stop_tolerance=1e-3,
+                stop_patience=3, min_iterations=5):
+    """Algorithm 1 for one frame. Returns dict(particles=personal bests, weights, log_likelihoods,
+    mean_pose, iterations, evaluations, best_per_iteration)."""
+    s = Streams(seed)
+    n, M = particles, budget // particles
+    idx = np.arange(n)
+    p0 = p0_scale * np.asarray(max_abs_diff)
+    x = pbest_prev + shift + p0 * s.normals(frame, idx, 0, "propagate", 0, 31)   # x ~ N(p_{t-1}, P_0)
+    x = _replace_invalid(x, pbest_prev, valid_fn, s, frame, 0)
+    v = np.zeros_like(x)
+    vmax = clamp_fraction * np.asarray(max_abs_diff)
+    best, evaluations = [], 0
+    for it in range(M):
+        f = loglik_fn(x)
+        evaluations += n
+        if it == 0:
+            pbest, fp = x.copy(), f.copy()
+        else:
+            better = f > fp
+            pbest[better], fp[better] = x[better], f[better]
+        g = int(np.argmax(fp))
+        best.append(fp[g])
+        done = it + 1
+        if early_stop and done >= min_iterations and done > stop_patience and \
+                best[done - 1] - best[done - 1 - stop_patience] < stop_tolerance:
+            break
+        if it == M - 1:
+            break
+        beta = beta0 * np.exp(1.0 - it / M)                    # Eq. 7
+        P = alpha0 ** it * p0                                  # Eq. 6
+        r = s.normals(frame, idx, it + 1, "velocity", 0, 93)
+        v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (pbest - x) + beta * np.abs(r[:, 62:]) * (pbest[g] - x)
+        v = np.clip(v, -vmax, vmax)
+        x = x + v
+        x = _replace_invalid(x, pbest, valid_fn, s, frame, it + 1)
+    w = _normalise(fp)
+    return dict(particles=pbest, weights=w, log_likelihoods=fp, mean_pose=w @ pbest, iterations=len(best),
+                evaluations=evaluations, best_per_iteration=np.array(best))
+
+
+def _resample(weights, n, u0):
+    targets = (np.arange(n) + u0) / n
+    return np.minimum(np.searchsorted(np.cumsum(weights), targets, side="left"), len(weights) - 1)
+
+
+def beta_for_survival(loglik, rate):
+    """Bisection on log(beta) so that ESS / N of exp(beta (l - max l)) equals rate."""
+    top, n = loglik.max(), len(loglik)
+
+    def survival(beta):
+        w = np.exp(beta * (loglik - top))
+        return w.sum() ** 2 / (n * (w * w).sum())
+
+    lo, hi = np.log(1e-6), np.log(1e6)
+    if survival(np.exp(hi)) > rate:
+        return np.exp(hi)
+    if survival(np.exp(lo)) < rate:
+        return np.exp(lo)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if survival(np.exp(mid)) > rate:
+            lo = mid
+        else:
+            hi = mid
+    return np.exp(0.5 * (lo + hi))
+
+
+def _propagate(parents, shift, scale, frame, iteration, streams, valid_fn, max_redraws):
+    out = parents.copy()
+    pending = np.arange(len(parents))
+    for attempt in range(max_redraws + 1):
+        if len(pending) == 0:
+            break
+        cand = parents[pending] + shift + scale * streams.normals(frame, pending, iteration, "propagate", attempt, 31)
+        ok = valid_fn(cand)
+        out[pending[ok]] = cand[ok]
+        pending = pending[~ok]
+    out[pending] = parents[pending]  # still invalid after every redraw: keep the parent
+    return out
+
+
+def apf_step(particles_prev, weights_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, layers=5,
+             budget=1000, survival_rate=0.5, covariance_decay=0.5, p0_scale=1.0, max_redraws=20):
+    """Deutscher & Reid's annealed particle filter for one frame (without crossover)."""
+    s = Streams(seed)
+    n = budget // layers
+    p0 = p0_scale * np.asarray(max_abs_diff)
+    current, w = particles_prev, weights_prev
+    betas, rates = [], []
+    for m in range(layers):
+        idx = _resample(w, n, s.uniform(frame, [0], m, "resample")[0])
+        scale = p0 * covariance_decay ** (0.5 * m)
+        x = _propagate(current[idx], shift if m == 0 else 0.0, scale, frame, m, s, valid_fn, max_redraws)
+        loglik = loglik_fn(x)
+        beta = beta_for_survival(loglik, survival_rate)
+        w = _normalise(loglik, beta)
+        betas.append(beta)
+        rates.append(1.0 / (n * (w * w).sum()))
+        current = x
+    return dict(particles=current, weights=w, log_likelihoods=loglik, mean_pose=w @ current, betas=np.array(betas),
+                survival_rates=np.array(rates), evaluations=n * layers)

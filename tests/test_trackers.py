@@ -1,0 +1,104 @@
+"""The four trackers end to end on a clean synthetic walk: accuracy, recovery, determinism, bad input."""
+import numpy as np
+import pytest
+
+import swarmtrack as st
+from swarmtrack.synth.generate import make_sequence
+
+FRAMES = 30
+
+
+@pytest.fixture(scope="module")
+def walk():
+    seq = make_sequence(frames=FRAMES, seed=1, noise="clean", backgrounds=8)
+    return seq, [seq.observation(t) for t in range(FRAMES)]
+
+
+def run(seq, observations, name, start=None, threads=0, **options):
+    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(threads=threads))
+    tracker = st.make_tracker(name, lik, seq.motion_prior, **options)
+    tracker.initialise(seq.initial_pose if start is None else start)
+    errors, estimates = [], []
+    for t in range(1, len(observations)):
+        est = tracker.step(observations[t])
+        estimates.append(est)
+        errors.append(np.linalg.norm(seq.body.markers(est.mean_pose) - seq.ground_truth.markers[t], axis=1).mean())
+    return np.array(errors), estimates
+
+
+# Measured on this sequence (seed 1, 30 frames, clean): APF about 25 mm, PSOPF about 30, APSOPF about 25;
+# PF, whose weights exp(log w) are nearly flat at this likelihood's scale, drifts to about 100 mm.
+LIMITS_MM = {"apf": 50.0, "psopf": 60.0, "apsopf": 50.0, "pf": 200.0}
+
+
+@pytest.mark.parametrize("name", ["pf", "apf", "psopf", "apsopf"])
+def test_tracks_a_clean_walk(walk, name):
+    seq, obs = walk
+    errors, estimates = run(seq, obs, name, seed=0)
+    assert np.all(np.isfinite(errors))
+    assert errors.mean() < LIMITS_MM[name], errors.round(1)
+    assert errors[-10:].mean() < 2 * LIMITS_MM[name]  # no unbounded growth
+    for est in estimates:
+        assert est.evaluations <= 1000
+        assert abs(est.weights.sum() - 1) < 1e-9 and np.all(est.weights >= 0)
+        assert seq.body.is_valid(est.particles).all()  # the hard prior holds for every particle
+    if name == "apf":
+        assert all(len(e.betas) == 5 and np.allclose(e.survival_rates, 0.5, atol=1e-6) for e in estimates)
+    if name in ("pf", "apf"):
+        assert all(e.evaluations == 1000 for e in estimates)
+    if name == "apsopf":  # early stop: fewer than the 20 iterations on average, never fewer than 5
+        iterations = [e.iterations for e in estimates]
+        assert 5 <= min(iterations) and np.mean(iterations) < 20
+        assert all(e.evaluations == 50 * e.iterations for e in estimates)
+
+
+@pytest.mark.parametrize("name", ["apf", "psopf", "apsopf"])
+def test_recovers_from_a_perturbed_start(walk, name):
+    seq, obs = walk
+    start = seq.initial_pose.copy()
+    start[3:6] += [50.0, 0.0, 40.0]  # 6.4 cm off
+    start_error = np.linalg.norm(seq.body.markers(start) - seq.ground_truth.markers[0], axis=1).mean()
+    errors, _ = run(seq, obs, name, start=start, seed=0)
+    assert start_error > 60
+    # Within a few frames the offset is gone (later frames test tracking, covered above).
+    assert errors[2:10].mean() < 0.6 * start_error, errors.round(1)
+
+
+@pytest.mark.parametrize("name", ["pf", "apf", "psopf", "apsopf"])
+def test_same_seed_same_result_for_any_thread_count(walk, name):
+    seq, obs = walk
+    short = obs[:6]
+    _, a = run(seq, short, name, threads=1, seed=3)
+    _, b = run(seq, short, name, threads=2, seed=3)
+    _, c = run(seq, short, name, threads=2, seed=4)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x.particles, y.particles)
+        np.testing.assert_array_equal(x.weights, y.weights)
+    assert not np.array_equal(a[-1].particles, c[-1].particles)
+
+
+def test_bad_input(walk):
+    seq, obs = walk
+    lik = st.Likelihood(seq.body, seq.cameras)
+    tracker = st.APSOPF(lik, seq.motion_prior, st.ApsoOptions())
+    bad = seq.initial_pose.copy()
+    bad[9] = 1.0  # knee bent forwards
+    with pytest.raises(ValueError, match="DOF 9 \\(left knee\\) = 1 is outside its limits"):
+        tracker.initialise(bad)
+    with pytest.raises(ValueError, match="call initialise"):
+        tracker.step(obs[1])
+    with pytest.raises(ValueError, match="budget must be at least 1"):
+        st.ApsoOptions(budget=0)
+    with pytest.raises(ValueError, match="budget must be at least 1 evaluation per frame, got -5"):
+        st.ApfOptions(budget=-5)
+    with pytest.raises(ValueError, match="alpha0 must be in \\(0, 1\\)"):
+        st.ApsoOptions(alpha0=1.5)
+    with pytest.raises(ValueError, match="survival_rate"):
+        st.ApfOptions(survival_rate=1.0)
+    with pytest.raises(ValueError, match="dynamics must be"):
+        st.PfOptions(dynamics="second_order")
+    with pytest.raises(TypeError, match="unknown option 'alpha'"):
+        st.ApsoOptions(alpha=0.5)
+    with pytest.raises(ValueError, match="unknown algorithm 'bogus'"):
+        st.make_tracker("bogus", lik, seq.motion_prior)
+    assert "alpha0=0.8" in repr(st.ApsoOptions()) and "budget=1000" in repr(st.ApsoOptions())

@@ -1,0 +1,87 @@
+"""One C++ frame step of APSOPF and of APF against the NumPy reference with the same random streams."""
+import numpy as np
+import pytest
+
+import swarmtrack as st
+from swarmtrack.reference import trackers as ref
+from swarmtrack.reference.likelihood import log_likelihood
+from swarmtrack.reference.scene import Scene
+
+
+def test_philox_known_answers():
+    # Random123's known-answer tests for philox4x32-10.
+    assert st._core.philox4x32_10([0, 0, 0, 0], 0, 0) == [0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8]
+    assert st._core.philox4x32_10([0xFFFFFFFF] * 4, 0xFFFFFFFF, 0xFFFFFFFF) == [0x408F276D, 0x41C83B0E, 0xA20BC7C6,
+                                                                                 0x6D5451FD]
+    ctr = [0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344]
+    expect = [0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1]
+    assert st._core.philox4x32_10(ctr, 0xA4093822, 0x299F31D0) == expect
+    assert ref.philox4x32_10(np.array([ctr]), (0xA4093822, 0x299F31D0))[0].tolist() == expect
+
+
+@pytest.fixture(scope="module")
+def setup(body):
+    scene = Scene(body, seed=4, n_cameras=3, width=240, height=180, n_background=4)
+    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
+    for c, bg in enumerate(scene.backgrounds):
+        fx.learn_background(c, bg)
+    obs = fx.extract(scene.images)
+    maps = [obs.edge_map(c) for c in range(3)], [obs.silhouette_map(c) for c in range(3)]
+    prior = st.datasets.MotionPrior(np.maximum(body.motion_std * 2, 1e-3), body.motion_std)
+    lik = st.Likelihood(body, scene.cameras)
+    start = scene.pose.copy()
+    start[3] += 30  # start 3 cm off so that the search has something to find
+    return dict(scene=scene, obs=obs, maps=maps, prior=prior, lik=lik, start=start,
+                loglik=lambda q: log_likelihood(q, body, scene.cameras, *maps), valid=body.is_valid)
+
+
+# Tolerance: the two sides share every random number and decision; they differ only by float64 rounding
+# (NumPy's log/cos against glibc's, summation order), about 1e-15 relative, amplified by 20 iterations.
+TOL = 1e-7
+
+
+def test_apsopf_frame_step_matches_reference(setup):
+    s = setup
+    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11))
+    tracker.initialise(s["start"])
+    est = tracker.step(s["obs"])
+    pbest0 = np.tile(s["start"], (50, 1))
+    r = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
+    assert est.iterations == r["iterations"] and est.evaluations == r["evaluations"]
+    np.testing.assert_allclose(est.particles, r["particles"], atol=TOL)
+    np.testing.assert_allclose(est.weights, r["weights"], atol=TOL)
+    np.testing.assert_allclose(est.log_likelihoods, r["log_likelihoods"], atol=TOL)
+    np.testing.assert_allclose(est.mean_pose, r["mean_pose"], atol=TOL)
+    np.testing.assert_allclose(est.best_per_iteration, r["best_per_iteration"], atol=TOL)
+    assert r["best_per_iteration"][-1] > r["best_per_iteration"][0]  # the swarm improved on its start
+    # Frame 2 uses first-order dynamics: the shift is the change of the mean over frame 1.
+    est2 = tracker.step(s["obs"])
+    shift = np.clip(est.mean_pose - s["start"], -s["prior"].max_abs_diff, s["prior"].max_abs_diff)
+    r2 = ref.apsopf_step(r["particles"], shift, 2, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
+    np.testing.assert_allclose(est2.particles, r2["particles"], atol=TOL)
+    np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
+
+
+def test_apf_frame_step_matches_reference(setup):
+    s = setup
+    tracker = st.APF(s["lik"], s["prior"], st.ApfOptions(seed=5, budget=500))
+    tracker.initialise(s["start"])
+    est = tracker.step(s["obs"])
+    r = ref.apf_step(np.tile(s["start"], (100, 1)), np.full(100, 0.01), np.zeros(31), 1, 5, s["prior"].max_abs_diff,
+                     s["loglik"], s["valid"], budget=500)
+    assert est.evaluations == r["evaluations"] == 500
+    np.testing.assert_allclose(est.betas, r["betas"], rtol=1e-6)
+    np.testing.assert_allclose(est.survival_rates, 0.5, atol=1e-6)
+    np.testing.assert_allclose(est.particles, r["particles"], atol=TOL)
+    np.testing.assert_allclose(est.weights, r["weights"], atol=TOL)
+    np.testing.assert_allclose(est.mean_pose, r["mean_pose"], atol=TOL)
+
+
+def test_beta_for_survival_matches_reference():
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        l = rng.normal(-2, 0.3, size=200)
+        b = st._core.apf_beta_for_survival(l, 0.5)
+        assert b == pytest.approx(ref.beta_for_survival(l, 0.5), rel=1e-9)
+        w = np.exp(b * (l - l.max()))
+        assert w.sum() ** 2 / (200 * (w * w).sum()) == pytest.approx(0.5, abs=1e-9)
