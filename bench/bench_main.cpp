@@ -17,6 +17,10 @@
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
 #include "swarmtrack/likelihood.hpp"
+#include "swarmtrack/search/annealed_particle_filter.hpp"
+#include "swarmtrack/search/annealed_pso.hpp"
+#include "swarmtrack/search/particle_filter.hpp"
+#include "swarmtrack/search/sequential_pso.hpp"
 #include "swarmtrack/thread_pool.hpp"
 #include "bench_scene.hpp"
 
@@ -148,7 +152,55 @@ int main(int argc, char** argv) {
               features_ms[0], features_ms[1]);
   std::printf("  \"likelihood\": {\"cpp_threads_1_evals_per_s\": %.0f, \"cpp_threads_2_evals_per_s\": %.0f, "
               "\"speedup_2_over_1\": %.3f, \"us_per_evaluation_per_core\": %.3f, \"samples_per_evaluation\": %.0f, "
-              "\"poses\": %d, \"cameras\": 4, \"image\": \"644x488\"}\n}\n",
+              "\"poses\": %d, \"cameras\": 4, \"image\": \"644x488\"},\n",
               evals[0], evals[1], evals[1] / evals[0], 1e6 / evals[0], samples, n_lik);
+
+  // Trackers: frames per second at 1000 evaluations per frame, feature extraction of the frame included.
+  MotionPrior prior;
+  prior.max_abs_diff = 2 * model.pose_parameters().motion_std;
+  prior.std = model.pose_parameters().motion_std;
+  const char* names[4] = {"pf", "apf", "psopf", "apsopf"};
+  const int frames = std::max(10, 2 * repeats);
+  std::printf("  \"trackers\": {");
+  for (int k = 0; k < 4; ++k) {
+    double fps[2], overhead[2];
+    for (int th = 0; th < 2; ++th) {
+      LikelihoodOptions lo;
+      lo.threads = thread_counts[th];
+      auto lik = std::make_shared<Likelihood>(model, scene.cameras, lo);
+      FeatureExtractor fx(4, FeatureOptions(), thread_counts[th]);
+      for (int c = 0; c < 4; ++c) {
+        std::vector<ImageView> bg;
+        for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
+        fx.learn_background(c, bg);
+      }
+      std::unique_ptr<Tracker> t;
+      if (k == 0) t = std::make_unique<ParticleFilter>(lik, prior, PfOptions());
+      if (k == 1) t = std::make_unique<AnnealedParticleFilter>(lik, prior, ApfOptions());
+      if (k == 2) t = std::make_unique<SequentialPSO>(lik, prior, PsoOptions());
+      if (k == 3) t = std::make_unique<AnnealedPSO>(lik, prior, ApsoOptions());
+      RowMatrixXd start(1, kDof);
+      start.row(0) = scene.pose.transpose();
+      t->initialise(start);
+      const std::vector<const std::uint8_t*> no_masks(4, nullptr);
+      std::vector<double> frame_s;
+      double search_s = 0, total_s = 0;
+      for (int f = 0; f < frames; ++f) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto o = std::make_shared<Observation>(fx.extract(images, no_masks));
+        const Estimate e = t->step(o);
+        const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        frame_s.push_back(dt);
+        search_s += e.seconds - e.likelihood_seconds;
+        total_s += dt;
+      }
+      std::nth_element(frame_s.begin(), frame_s.begin() + frame_s.size() / 2, frame_s.end());
+      fps[th] = 1.0 / frame_s[frame_s.size() / 2];
+      overhead[th] = search_s / total_s;
+    }
+    std::printf("%s\n    \"%s\": {\"fps_threads_1\": %.1f, \"fps_threads_2\": %.1f, \"search_overhead_threads_1\": %.3f, "
+                "\"search_overhead_threads_2\": %.3f}", k ? "," : "", names[k], fps[0], fps[1], overhead[0], overhead[1]);
+  }
+  std::printf("\n  }\n}\n");
   return 0;
 }

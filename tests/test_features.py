@@ -33,19 +33,19 @@ def test_maps_match_reference(scene, options):
         model = fx.background_model(c)
         means, stds, weights = ref.learn_background(scene.backgrounds[c], o.gmm_components, o.gmm_iterations,
                                                     o.min_std)
-        # The mixtures agree to float32 rounding (both fit in float64, store float32).
-        np.testing.assert_allclose(model["means"], means, rtol=1e-5, atol=1e-3)
-        np.testing.assert_allclose(model["stds"], stds, rtol=1e-5, atol=1e-3)
-        np.testing.assert_allclose(model["weights"], weights, rtol=1e-5, atol=1e-5)
+        # The mixtures agree to float32 rounding (both fit in float64, store float32); components of
+        # (nearly) equal weight may be stored in the other order, at a handful of pixels.
+        for name, ours in (("means", means), ("stds", stds), ("weights", weights)):
+            close = np.isclose(model[name], ours, rtol=1e-5, atol=1e-3)
+            assert np.mean(~close) < 1e-3, name
         sil = obs.silhouette_map(c)
         sil_ref = ref.classify(image, model["means"], model["stds"], model["weights"], o.foreground_odds)
         assert np.mean(sil != sil_ref) < 1e-3  # only pixels exactly at the decision boundary may differ
         grey = ref.rgb_to_grey(image)
         edge_ref = ref.edge_distance_map(grey, o.edge_threshold, o.blur_ksize, o.blur_sigma, sil,
                                          o.mask_edges_with_silhouette, o.mask_dilation_px)
-        diff = np.abs(obs.edge_map(c).astype(int) - edge_ref)
-        # float32 (OpenCV) against float64 blurring: at most one grey level, at rounding boundaries.
-        assert diff.max() <= 1 and np.mean(diff > 0) < 1e-2
+        # Integer Sobel and fixed-point blur on both sides: identical maps.
+        np.testing.assert_array_equal(obs.edge_map(c), edge_ref)
 
 
 def test_silhouette_finds_the_subject(scene):

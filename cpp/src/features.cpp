@@ -13,6 +13,7 @@ namespace swarmtrack {
 namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
+constexpr std::int32_t kKernelOne = 1 << 14;  // fixed-point unit of the blur kernel
 
 void require(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument(message);
@@ -44,36 +45,77 @@ void rgb_to_grey(const ImageView& image, std::uint8_t* out) {
   }
 }
 
+std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma) {
+  // Weights of N(0, sigma) at -r..r, normalised, in units of 2^-14; the centre absorbs the rounding so
+  // that they sum to exactly 2^14 (a flat region blurs to itself).
+  std::vector<double> k(ksize);
+  double sum = 0;
+  for (int i = 0; i < ksize; ++i) {
+    const double x = i - (ksize - 1) / 2.0;
+    sum += k[i] = std::exp(-x * x / (2 * sigma * sigma));
+  }
+  std::vector<std::int32_t> q(ksize);
+  std::int32_t total = 0;
+  for (int i = 0; i < ksize; ++i) total += q[i] = static_cast<std::int32_t>(std::lround(k[i] / sum * kKernelOne));
+  q[ksize / 2] += kKernelOne - total;
+  return q;
+}
+
 void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
                        const std::uint8_t* silhouette, std::uint8_t* out) {
   const cv::Mat g(height, width, CV_8UC1, const_cast<std::uint8_t*>(grey));
   cv::Mat gx, gy;
-  cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
-  cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
-  // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2
-  const float t2 = static_cast<float>(16.0 * o.edge_threshold * o.edge_threshold);
-  cv::Mat edges(height, width, CV_32F);
-  for (int y = 0; y < height; ++y) {
-    const float* a = gx.ptr<float>(y);
-    const float* b = gy.ptr<float>(y);
-    float* e = edges.ptr<float>(y);
-    for (int x = 0; x < width; ++x) e[x] = a[x] * a[x] + b[x] * b[x] > t2 ? 1.f : 0.f;
-  }
+  cv::Sobel(g, gx, CV_16S, 1, 0, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
+  cv::Sobel(g, gy, CV_16S, 0, 1, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
+  // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2, in exact integers.
+  const double t2 = 16.0 * o.edge_threshold * o.edge_threshold;
+  const std::int32_t limit = t2 >= 2147483647.0 ? 2147483647 : static_cast<std::int32_t>(std::floor(t2));
+  cv::Mat near;
   if (o.mask_edges_with_silhouette && silhouette) {
     const cv::Mat s(height, width, CV_8UC1, const_cast<std::uint8_t*>(silhouette));
-    cv::Mat near;
     const int r = o.mask_dilation_px;
     cv::dilate(s, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
-    edges.setTo(0.f, near == 0);
   }
-  const cv::Mat kernel = cv::getGaussianKernel(o.blur_ksize, o.blur_sigma, CV_64F);
-  const float peak = static_cast<float>(kernel.at<double>(o.blur_ksize / 2));  // a 1-px line's value
-  cv::Mat blurred;
-  cv::sepFilter2D(edges, blurred, CV_32F, kernel, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+  // Separable blur of the binary edge map with the quantised Gaussian, in integers, reflect-101 borders.
+  const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
+  const int r = o.blur_ksize / 2;
+  auto reflect = [](int i, int n) {
+    if (n == 1) return 0;
+    while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
+    return i;
+  };
+  std::vector<std::uint8_t> edge(static_cast<std::size_t>(width + 2 * r));
+  std::vector<std::int32_t> rows(static_cast<std::size_t>(width) * height);  // horizontal pass
   for (int y = 0; y < height; ++y) {
-    const float* b = blurred.ptr<float>(y);
+    const std::int16_t* a = gx.ptr<std::int16_t>(y);
+    const std::int16_t* b = gy.ptr<std::int16_t>(y);
+    const std::uint8_t* keep = near.empty() ? nullptr : near.ptr<std::uint8_t>(y);
+    std::uint8_t* e = edge.data() + r;
+    for (int x = 0; x < width; ++x)
+      e[x] = (a[x] * a[x] + b[x] * b[x] > limit) && (!keep || keep[x]);
+    for (int x = 1; x <= r; ++x) e[-x] = e[reflect(-x, width)], e[width - 1 + x] = e[reflect(width - 1 + x, width)];
+    std::int32_t* h = rows.data() + static_cast<std::size_t>(y) * width;
+    for (int x = 0; x < width; ++x) {
+      std::int32_t acc = 0;
+      for (int j = 0; j < o.blur_ksize; ++j) acc += k[j] * e[x - r + j];
+      h[x] = acc;
+    }
+  }
+  // Vertical pass; a one-pixel line sums to 2^14 * k[centre]: out = min(255, round(255 * sum / that)).
+  const std::int64_t line = static_cast<std::int64_t>(kKernelOne) * k[r];
+  std::vector<std::int32_t> acc(width);  // at most 2^14 * 2^14
+  for (int y = 0; y < height; ++y) {
+    std::fill(acc.begin(), acc.end(), 0);
+    for (int j = 0; j < o.blur_ksize; ++j) {
+      const std::int32_t* h = rows.data() + static_cast<std::size_t>(reflect(y - r + j, height)) * width;
+      const std::int32_t w = k[j];
+      for (int x = 0; x < width; ++x) acc[x] += w * h[x];
+    }
     std::uint8_t* dst = out + static_cast<std::size_t>(y) * width;
-    for (int x = 0; x < width; ++x) dst[x] = static_cast<std::uint8_t>(std::lround(255.f * std::min(1.f, b[x] / peak)));
+    for (int x = 0; x < width; ++x) {
+      const std::int64_t v = (255 * static_cast<std::int64_t>(acc[x]) + line / 2) / line;
+      dst[x] = static_cast<std::uint8_t>(v > 255 ? 255 : v);
+    }
   }
 }
 
@@ -153,11 +195,16 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
         for (int j = 0; j < K; ++j) wsum += w[j];
         for (int j = 0; j < K; ++j) w[j] /= wsum;
       }
+      // Heaviest component first: classification stops at the first component that claims a pixel.
+      std::vector<int> rank(K);
+      std::iota(rank.begin(), rank.end(), 0);
+      std::stable_sort(rank.begin(), rank.end(), [&](int a, int b) { return w[a] > w[b]; });
       for (int j = 0; j < K; ++j) {
-        weight_[j * P + p] = static_cast<float>(w[j]);
+        const int src = rank[j];
+        weight_[j * P + p] = static_cast<float>(w[src]);
         for (int c = 0; c < C; ++c) {
-          mean_[(j * C + c) * P + p] = static_cast<float>(mu[j * C + c]);
-          std_[(j * C + c) * P + p] = static_cast<float>(std::sqrt(var[j * C + c]));
+          mean_[(j * C + c) * P + p] = static_cast<float>(mu[src * C + c]);
+          std_[(j * C + c) * P + p] = static_cast<float>(std::sqrt(var[src * C + c]));
         }
       }
     }
@@ -184,18 +231,21 @@ void BackgroundModel::classify(const ImageView& image, std::uint8_t* out) const 
   require(image.width == width_ && image.height == height_ && image.channels == channels_,
           "background model: image size or channels differ from the background frames");
   const std::size_t P = static_cast<std::size_t>(width_) * height_;
-  const int C = channels_;
-  std::fill(out, out + P, std::uint8_t{255});
-  for (int j = 0; j < components_; ++j) {
-    const float* tau = tau_.data() + j * P;
-    for (std::size_t p = 0; p < P; ++p) {
+  const int C = channels_, K = components_;
+  for (std::size_t p = 0; p < P; ++p) {
+    std::uint8_t fg = 255;
+    for (int j = 0; j < K; ++j) {  // heaviest first: most pixels are claimed by the first component
       float d2 = 0;
       for (int c = 0; c < C; ++c) {
         const float d = image.data[p * C + c] - mean_[(j * C + c) * P + p];
         d2 += d * d * inv_var_[(j * C + c) * P + p];
       }
-      if (d2 <= tau[p]) out[p] = 0;
+      if (d2 <= tau_[j * P + p]) {
+        fg = 0;
+        break;
+      }
     }
+    out[p] = fg;
   }
 }
 

@@ -13,8 +13,9 @@ class ThreadPool;
 
 struct FeatureOptions {
   // Edges: Sobel gradient magnitude / 4 (about the height of a step edge in grey levels) above
-  // edge_threshold is an edge; the binary edge map is blurred with a Gaussian (blur_ksize, blur_sigma)
-  // and scaled so that a one-pixel line has value 1 (clipped to [0, 1]).
+  // edge_threshold is an edge; the binary edge map is blurred with a Gaussian (blur_ksize, blur_sigma;
+  // weights in 14-bit fixed point, exact integer arithmetic) and scaled so that a one-pixel line has
+  // value 1 (clipped to [0, 1]).
   double edge_threshold = 20.0;
   int blur_ksize = 7;
   double blur_sigma = 1.5;
@@ -96,6 +97,8 @@ class FeatureExtractor {
 // The edge distance map of one greyscale image (uint8, height * width); silhouette may be null.
 void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& options,
                        const std::uint8_t* silhouette, std::uint8_t* out);
+// The blur kernel: Gaussian weights in units of 2^-14 summing to exactly 2^14.
+std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma);
 // RGB to grey exactly as OpenCV's fixed-point conversion.
 void rgb_to_grey(const ImageView& image, std::uint8_t* out);
 

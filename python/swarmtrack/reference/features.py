@@ -26,18 +26,21 @@ def _correlate(img, kx, ky):
 
 
 def gaussian_kernel(ksize, sigma):
+    """The blur kernel in units of 2^-14, summing to exactly 2^14 (the centre absorbs the rounding)."""
     x = np.arange(ksize) - (ksize - 1) / 2
     k = np.exp(-x * x / (2 * sigma * sigma))
-    return k / k.sum()
+    q = np.floor(k / k.sum() * 2**14 + 0.5).astype(np.int64)
+    q[ksize // 2] += 2**14 - q.sum()
+    return q
 
 
 def edge_distance_map(grey, edge_threshold=20.0, blur_ksize=7, blur_sigma=1.5, silhouette=None,
                       mask_edges_with_silhouette=False, mask_dilation_px=5):
     """uint8 (H, W) grey -> uint8 (H, W) edge distance map, 255 on an edge."""
-    g = np.asarray(grey, dtype=np.float64)
-    gx = _correlate(g, np.array([-1.0, 0, 1]), np.array([1.0, 2, 1]))
-    gy = _correlate(g, np.array([1.0, 2, 1]), np.array([-1.0, 0, 1]))
-    edges = (gx * gx + gy * gy > 16.0 * edge_threshold**2).astype(np.float64)
+    g = np.asarray(grey, dtype=np.int64)
+    gx = _correlate(g, np.array([-1, 0, 1]), np.array([1, 2, 1]))
+    gy = _correlate(g, np.array([1, 2, 1]), np.array([-1, 0, 1]))
+    edges = (gx * gx + gy * gy > 16.0 * edge_threshold**2).astype(np.int64)
     if mask_edges_with_silhouette and silhouette is not None:
         import cv2  # only for the shape of OpenCV's elliptical structuring element
         r = mask_dilation_px
@@ -45,9 +48,9 @@ def edge_distance_map(grey, edge_threshold=20.0, blur_ksize=7, blur_sigma=1.5, s
         near = ndimage.binary_dilation(np.asarray(silhouette) > 0, structure=disk)
         edges[~near] = 0
     k = gaussian_kernel(blur_ksize, blur_sigma)
-    blurred = _correlate(edges, k, k)
-    scaled = np.minimum(1.0, blurred / k[blur_ksize // 2])
-    return np.floor(255.0 * scaled + 0.5).astype(np.uint8)
+    blurred = _correlate(edges.astype(np.int64), k, k)               # exact integers
+    line = 2**14 * int(k[blur_ksize // 2])                            # a one-pixel line's value
+    return np.minimum(255, (255 * blurred + line // 2) // line).astype(np.uint8)
 
 
 def learn_background(frames, gmm_components=3, gmm_iterations=10, min_std=6.0):
@@ -85,6 +88,11 @@ def learn_background(frames, gmm_components=3, gmm_iterations=10, min_std=6.0):
         var = np.where(empty[..., None], gvar[:, None], np.maximum(v, floor))
         w = np.where(empty, 1e-3, n / k)
         w = w / w.sum(axis=1, keepdims=True)
+    # Heaviest component first (stable for ties), as the core stores them.
+    rank = np.argsort(-w, axis=1, kind="stable")
+    w = np.take_along_axis(w, rank, axis=1)
+    mu = np.take_along_axis(mu, rank[..., None], axis=1)
+    var = np.take_along_axis(var, rank[..., None], axis=1)
     means = mu.transpose(1, 2, 0).reshape(K, C, H, W).astype(np.float32)
     stds = np.sqrt(var).transpose(1, 2, 0).reshape(K, C, H, W).astype(np.float32)
     weights = w.T.reshape(K, H, W).astype(np.float32)
