@@ -1,0 +1,122 @@
+"""The benchmark behind `swarmtrack bench`: likelihood and tracker throughput on the default setting
+(4 cameras, 644x488, default features and sampling, 1000 poses / 1000 evaluations per frame), the C++
+core on 1 and 2 threads against the NumPy reference, medians over repeats, in one run.
+
+The C++ side is timed through the Python module (batches of 1000 poses, GIL released; the binding
+overhead is a few microseconds per batch); the standalone binary `swarmtrack_bench` is run too when it is
+installed and its JSON is included under "binary".
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _median_seconds(fn, repeats):
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def binary_path():
+    """The installed benchmark binary, or None."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "bin" / "swarmtrack_bench",):
+        if candidate.exists() and os.access(candidate, os.X_OK):
+            return candidate
+    import swarmtrack._core as core  # editable installs keep the binary beside the compiled module
+    beside = Path(core.__file__).resolve().parent / "bin" / "swarmtrack_bench"
+    if beside.exists():
+        return beside
+    build = here.parents[1] / "build"
+    found = sorted(build.glob("*/swarmtrack_bench")) if build.exists() else []
+    return found[0] if found else None
+
+
+def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=True, progress=None):
+    import swarmtrack as st
+    from swarmtrack.reference.likelihood import log_likelihood
+    from swarmtrack.reference.scene import Scene
+
+    say = progress or (lambda msg: None)
+    body = st.BodyModel.default()
+    scene = Scene(body, seed=3, n_cameras=4, width=644, height=488, n_background=10)
+    rng = np.random.default_rng(seed)
+    q = np.clip(scene.pose + rng.normal(size=(poses, 31)) * body.motion_std * 2, body.lower, body.upper)
+    result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                          "cpu_count": os.cpu_count()},
+              "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats,
+                           "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
+
+    say("features")
+    features = {}
+    for threads in (1, 2):
+        fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
+        for c, bg in enumerate(scene.backgrounds):
+            fx.learn_background(c, bg)
+        features[threads] = _median_seconds(lambda: fx.extract(scene.images), repeats) * 1e3
+        obs = fx.extract(scene.images)
+    result["features_ms_per_frame"] = features[1]
+    result["features_ms_per_frame_threads_2"] = features[2]
+
+    say("likelihood")
+    rates = {}
+    for threads in (1, 2):
+        lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
+        lik.set_observation(obs)
+        rates[threads] = poses / _median_seconds(lambda: lik.evaluate(q), repeats)
+    maps = [obs.edge_map(c) for c in range(4)], [obs.silhouette_map(c) for c in range(4)]
+    qn = q[:numpy_poses]
+    numpy_rate = numpy_poses / _median_seconds(lambda: log_likelihood(qn, body, scene.cameras, *maps),
+                                               max(3, repeats // 5))
+    terms = lik.terms(scene.pose)
+    result["likelihood"] = {
+        "cpp_threads_1_evals_per_s": rates[1], "cpp_threads_2_evals_per_s": rates[2], "numpy_evals_per_s": numpy_rate,
+        "cpp_over_numpy_threads_1": rates[1] / numpy_rate, "threads_2_over_1": rates[2] / rates[1],
+        "us_per_evaluation_per_core": 1e6 / rates[1],
+        "samples_per_evaluation": float(terms[:, 2].sum() + terms[:, 3].sum())}
+
+    say("trackers")
+    prior = st.datasets.MotionPrior(np.maximum(2 * body.motion_std, 1e-4), body.motion_std)
+    trackers = {}
+    for name in ("pf", "apf", "psopf", "apsopf"):
+        row = {}
+        for threads in (1, 2):
+            fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
+            for c, bg in enumerate(scene.backgrounds):
+                fx.learn_background(c, bg)
+            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
+            tracker = st.make_tracker(name, lik, prior, seed=seed)
+            tracker.initialise(scene.pose)
+            per_frame, search, total, iterations = [], 0.0, 0.0, []
+            for _ in range(frames):
+                t = time.perf_counter()
+                est = tracker.step(fx.extract(scene.images))  # images in memory -> features -> search
+                dt = time.perf_counter() - t
+                per_frame.append(dt)
+                total += dt
+                search += est.seconds - est.likelihood_seconds
+                iterations.append(est.iterations)
+            row[f"fps_threads_{threads}"] = 1.0 / float(np.median(per_frame))
+            row[f"search_overhead_threads_{threads}"] = search / total
+        row["iterations_mean"] = float(np.mean(iterations))
+        trackers[name] = row
+    result["trackers"] = trackers
+
+    binary = binary_path() if with_binary else None
+    if binary is not None:
+        say(f"binary {binary}")
+        out = subprocess.run([str(binary), "--repeats", str(repeats)], capture_output=True, text=True, check=True)
+        result["binary"] = json.loads(out.stdout)
+        result["binary"]["path"] = str(binary)
+    return result

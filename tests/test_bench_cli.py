@@ -1,0 +1,25 @@
+"""`swarmtrack bench --json` writes the keys of the contract in DESIGN.md (timings are not asserted)."""
+import json
+
+from swarmtrack.cli import main
+
+
+def test_bench_writes_the_contract_keys(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--repeats", "1", "--frames", "2", "--no-binary", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    lik = r["likelihood"]
+    for key in ("cpp_threads_1_evals_per_s", "cpp_threads_2_evals_per_s", "numpy_evals_per_s",
+                "samples_per_evaluation"):
+        assert lik[key] > 0
+    assert r["features_ms_per_frame"] > 0
+    assert set(r["trackers"]) == {"pf", "apf", "psopf", "apsopf"}
+    for t in r["trackers"].values():
+        assert t["fps_threads_1"] > 0 and t["fps_threads_2"] > 0
+    assert r["machine"]["cpu_count"] >= 1 and r["settings"]["image"] == "644x488"
+    assert "likelihood:" in capsys.readouterr().out
+
+
+def test_bench_rejects_bad_arguments(capsys):
+    assert main(["bench", "--repeats", "0"]) == 2
+    assert "--repeats and --frames must be positive" in capsys.readouterr().err
