@@ -59,10 +59,10 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
                            "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
 
     say("features")
-    features = {}
+    features, extractors = {}, {}
     for threads in (1, 2):
-        fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
-        for c, bg in enumerate(scene.backgrounds):
+        fx = extractors[threads] = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
+        for c, bg in enumerate(scene.backgrounds):  # learned once, used by every timing below
             fx.learn_background(c, bg)
         features[threads] = _median_seconds(lambda: fx.extract(scene.images), repeats) * 1e3
         obs = fx.extract(scene.images)
@@ -92,9 +92,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     for name in ("pf", "apf", "psopf", "apsopf"):
         row = {}
         for threads in (1, 2):
-            fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
-            for c, bg in enumerate(scene.backgrounds):
-                fx.learn_background(c, bg)
+            fx = extractors[threads]
             lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
             tracker = st.make_tracker(name, lik, prior, seed=seed)
             tracker.initialise(scene.pose)
