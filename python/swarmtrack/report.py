@@ -69,8 +69,17 @@ def strategy_table(results) -> list:
                      "evaluations": float(np.mean([r["mean_evaluations"] for r in rs])),
                      "fps": float(np.mean(fps)) if fps else float("nan"),
                      "feature_ms_per_frame": 1000 * feature_s / frames if frames else float("nan"),
+                     "best_below_truth_fraction": _best_below_truth(rs),
                      "paper_mm": PAPER_MEAN_ERROR_MM.get(alg)})
     return rows
+
+
+def _best_below_truth(results):
+    """Fraction of frames whose best pose found scores below the ground truth's likelihood: there the error
+    comes from the search falling short, not from a likelihood whose optimum lies away from the truth."""
+    pairs = [(f["loglik_best"], f.get("loglik_truth")) for r in results for f in r["frames"]]
+    pairs = [(b, t) for b, t in pairs if b is not None and t is not None]
+    return sum(b < t for b, t in pairs) / len(pairs) if pairs else float("nan")
 
 
 def _fmt(x, digits=1):
@@ -223,6 +232,11 @@ def write_report(out_dir, seq, results, robustness=None, budget_curve=None, vide
           markdown_table(rows), "",
           f"Ordering by Eq. 9: {_ordering(rows)}. The paper (Brown data): APSOPF 40.0 < APF 49.3 < PSOPF 52.6 "
           "< PF 56.7 mm.", ""]
+    if any(math.isfinite(r["best_below_truth_fraction"]) for r in rows):
+        md += ["Frames where the best pose found has a lower likelihood than the ground truth (the search fell "
+               "short; the paper's Fig. 2 shows the opposite case, an optimum away from the truth): " +
+               ", ".join(f"{r['algorithm'].upper()} {100 * r['best_below_truth_fraction']:.0f}%" for r in rows) +
+               ".", ""]
     seps = _separations(rows)
     if seps:
         md += ["Differences between strategies (Welch's t-test over seeds, Eq. 9):", ""]
