@@ -28,10 +28,16 @@ add_library(swarmtrack_core STATIC ${SWARMTRACK_CORE_SOURCES})
 target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
 target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra)
-# Vectorise for the build machine unless packaging asks for a portable binary.
+# x86-64-v2 (SSE4.2, every x86-64 CPU since about 2009) gives floor/ceil/round as single instructions;
+# -march=native is an option for a build that stays on its machine. No FMA contraction either way, so
+# results are the same on every x86-64 machine.
 option(SWARMTRACK_NATIVE "Compile with -march=native" OFF)
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=x86-64-v2 SWARMTRACK_HAS_X86_64_V2)
 if(SWARMTRACK_NATIVE)
-  target_compile_options(swarmtrack_core PUBLIC -march=native)
+  target_compile_options(swarmtrack_core PUBLIC -march=native -ffp-contract=off)
+elseif(SWARMTRACK_HAS_X86_64_V2)
+  target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
 if(SWARMTRACK_PYTHON)

@@ -59,12 +59,6 @@ struct RecordingSink {
   }
 };
 
-inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, double u, double v) {
-  if (u >= -0.5 && v >= -0.5 && u < w - 0.5 && v < h - 0.5)
-    return kMiss.value[map[static_cast<int>(v + 0.5) * w + static_cast<int>(u + 0.5)]];
-  return kMissOutside;  // outside the image: no edge, background
-}
-
 // Pixel of a point in camera coordinates, false when behind the camera or where the lens model folds back.
 inline bool project_camera_point(const Camera& cam, double max_r2, const Vector3d& c, double& u, double& v) {
   if (!(c.z() >= Camera::kMinDepth)) return false;
@@ -73,6 +67,39 @@ inline bool project_camera_point(const Camera& cam, double max_r2, const Vector3
   cam.distort_and_map(x, y, u, v);
   return true;
 }
+
+// Sample positions along a segment in 16.16 fixed point: F_k = F_0 + k dF, pixel = F_k >> 16 (the nearest
+// pixel: F = floor((u + 0.5) 2^16)). Exact integer steps make every position reproducible (the NumPy
+// reference does the same arithmetic) and cost two integer adds per sample.
+constexpr double kFixedOne = 65536.0;
+struct FixedLine {
+  std::int64_t u0, v0, du, dv;
+};
+inline FixedLine fixed_line(double u, double v, double su, double sv) {
+  // First sample at the centre of the first step: (u, v) + (su, sv) / 2.
+  return {static_cast<std::int64_t>(std::floor((u + 0.5 * su + 0.5) * kFixedOne)),
+          static_cast<std::int64_t>(std::floor((v + 0.5 * sv + 0.5) * kFixedOne)),
+          static_cast<std::int64_t>(std::floor(su * kFixedOne + 0.5)),
+          static_cast<std::int64_t>(std::floor(sv * kFixedOne + 0.5))};
+}
+// Sum of (255 - v)^2 over n samples; `checked` tests every sample against the image.
+inline std::uint64_t sum_line(const std::uint8_t* map, int w, int h, const FixedLine& f, int n, bool checked) {
+  std::uint64_t sum = 0;
+  std::int64_t U = f.u0, V = f.v0;
+  if (!checked) {  // inside the image: 32-bit positions suffice
+    std::int32_t u = static_cast<std::int32_t>(U), v = static_cast<std::int32_t>(V);
+    const std::int32_t du = static_cast<std::int32_t>(f.du), dv = static_cast<std::int32_t>(f.dv);
+    std::uint32_t part = 0;  // at most 65025 * n, n capped far below 2^16
+    for (int k = 0; k < n; ++k, u += du, v += dv) part += kMiss.value[map[(v >> 16) * w + (u >> 16)]];
+    return part;
+  }
+  const std::int64_t W = static_cast<std::int64_t>(w) << 16, H = static_cast<std::int64_t>(h) << 16;
+  for (int k = 0; k < n; ++k, U += f.du, V += f.dv)
+    sum += (U >= 0 && V >= 0 && U < W && V < H) ? kMiss.value[map[(V >> 16) * w + (U >> 16)]] : kMissOutside;
+  return sum;
+}
+inline double fixed_u(const FixedLine& f, int k) { return (f.u0 + k * f.du) / kFixedOne - 0.5; }
+inline double fixed_v(const FixedLine& f, int k) { return (f.v0 + k * f.dv) / kFixedOne - 0.5; }
 
 inline bool inside_quad(const LimbView& q, double u, double v) {
   // Vertices in loop order A0, B0, B1, A1; inside when all edge cross products share a sign.
@@ -205,14 +232,20 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
           return true;
       return false;
     };
-    // One sample's (255 - v)^2; the bounds check is skipped when the whole segment or quad is inside.
     const std::uint8_t* edge_map = maps.edge.data();
     const std::uint8_t* sil_map = maps.silhouette.data();
-    auto sample = [&](const std::uint8_t* map, bool checked, double u, double v) -> std::uint32_t {
-      if (checked) return miss_at(map, W, H, u, v);
-      return kMiss.value[map[static_cast<int>(v + 0.5) * W + static_cast<int>(u + 0.5)]];
+    // A segment whose two ends are inside the image (with a margin for the fixed-point steps) needs no
+    // per-sample bounds check.
+    auto in_image = [&](double u, double v) {
+      constexpr double margin = 0.01;
+      return u >= -0.5 + margin && v >= -0.5 + margin && u < W - 0.5 - margin && v < H - 0.5 - margin;
     };
-    auto in_image = [&](double u, double v) { return u >= -0.5 && v >= -0.5 && u < W - 0.5 && v < H - 0.5; };
+    auto miss_fixed = [&](const std::uint8_t* map, const FixedLine& f, int k) -> std::uint32_t {
+      const std::int64_t U = f.u0 + k * f.du, V = f.v0 + k * f.dv;
+      if (U < 0 || V < 0 || U >= (static_cast<std::int64_t>(W) << 16) || V >= (static_cast<std::int64_t>(H) << 16))
+        return kMissOutside;
+      return kMiss.value[map[(V >> 16) * W + (U >> 16)]];
+    };
 
     std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
@@ -231,18 +264,18 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
           const double* ln = lines[side];
           const double du = ln[2] - ln[0], dv = ln[3] - ln[1];
           const int n = capped_count(std::sqrt(du * du + dv * dv), options_.edge_step_px, cap);
-          const double su = du / n, sv = dv / n;
+          const FixedLine f = fixed_line(ln[0], ln[1], du / n, dv / n);
           if (!occlusion && !Sink::kRecords) {
-            for (int k = 0; k < n; ++k) edge_sum += sample(edge_map, checked[side], ln[0] + (k + 0.5) * su, ln[1] + (k + 0.5) * sv);
+            edge_sum += sum_line(edge_map, W, H, f, n, checked[side]);
             edge_n += n;
             continue;
           }
           for (int k = 0; k < n; ++k) {
-            const double u = ln[0] + (k + 0.5) * su, v = ln[1] + (k + 0.5) * sv;
+            const double u = fixed_u(f, k), v = fixed_v(f, k);
             const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (k + 0.5) / n * (lv.depth_b - lv.depth_a));
             if (Sink::kRecords) sink.edge(c, l, u, v, !skip);
             if (skip) continue;
-            edge_sum += sample(edge_map, checked[side], u, v);
+            edge_sum += miss_fixed(edge_map, f, k);
             ++edge_n;
           }
         }
@@ -254,24 +287,24 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
         const int na = capped_count(std::sqrt(mu * mu + mv * mv), options_.silhouette_grid_px, cap);
         const int nw = capped_count(0.5 * (wa + wb), options_.silhouette_grid_px, cap);
         const bool checked = !(a0_in && a1_in && b0_in && b1_in);
-        for (int i = 0; i < na; ++i) {
-          // Row i across the limb at t = (i + 0.5) / na, from the "+" contour to the "-" contour.
-          const double t = (i + 0.5) / na;
-          const double lu = lv.a0u + t * (lv.b0u - lv.a0u), lvv = lv.a0v + t * (lv.b0v - lv.a0v);
-          const double ru = lv.a1u + t * (lv.b1u - lv.a1u), rv = lv.a1v + t * (lv.b1v - lv.a1v);
-          const double su = (ru - lu) / nw, sv = (rv - lvv) / nw;
+        // The grid's column j runs along the limb at s = (j + 0.5) / nw across it, from the bottom edge
+        // (A0 -> A1) to the top edge (B0 -> B1), with na samples at t = (i + 0.5) / na: long lines, few setups.
+        for (int j = 0; j < nw; ++j) {
+          const double s = (j + 0.5) / nw;
+          const double bu = lv.a0u + s * (lv.a1u - lv.a0u), bv = lv.a0v + s * (lv.a1v - lv.a0v);
+          const double tu = lv.b0u + s * (lv.b1u - lv.b0u), tv = lv.b0v + s * (lv.b1v - lv.b0v);
+          const FixedLine f = fixed_line(bu, bv, (tu - bu) / na, (tv - bv) / na);
           if (!occlusion && !Sink::kRecords) {
-            for (int j = 0; j < nw; ++j) sil_sum += sample(sil_map, checked, lu + (j + 0.5) * su, lvv + (j + 0.5) * sv);
-            sil_n += nw;
+            sil_sum += sum_line(sil_map, W, H, f, na, checked);
+            sil_n += na;
             continue;
           }
-          const double depth = lv.depth_a + t * (lv.depth_b - lv.depth_a);
-          for (int j = 0; j < nw; ++j) {
-            const double u = lu + (j + 0.5) * su, v = lvv + (j + 0.5) * sv;
-            const bool skip = occlusion && hidden(l, u, v, depth);
+          for (int i = 0; i < na; ++i) {
+            const double u = fixed_u(f, i), v = fixed_v(f, i);
+            const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (i + 0.5) / na * (lv.depth_b - lv.depth_a));
             if (Sink::kRecords) sink.silhouette(c, l, u, v, !skip);
             if (skip) continue;
-            sil_sum += sample(sil_map, checked, u, v);
+            sil_sum += miss_fixed(sil_map, f, i);
             ++sil_n;
           }
         }

@@ -11,7 +11,8 @@
 // with p = map value / 255 at the nearest pixel. A sample outside the image counts as p = 0 (no edge,
 // background). A limb with a contour end point behind the camera or beyond the range where the lens
 // model is monotonic counts as outside, with one sample per contour line and one silhouette sample.
-// Sample counts per line are capped at twice the image diagonal over the step.
+// Sample counts per line are capped at twice the image diagonal over the step. Positions along a line
+// are stepped in 16.16 fixed point (nearest pixel = F >> 16), exactly reproducible by the reference.
 #pragma once
 
 #include <array>

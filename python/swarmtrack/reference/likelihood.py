@@ -76,11 +76,12 @@ def _count(length, step, cap):
     return np.clip(np.ceil(length / step), 1, cap).astype(np.int64)
 
 
-def _lookup(map_, u, v):
+def _lookup(map_, U, V):
+    """(255 - v)^2 at fixed-point positions (pixel = F >> 16); outside the image counts as v = 0."""
     H, W = map_.shape
-    inside = (u >= -0.5) & (v >= -0.5) & (u < W - 0.5) & (v < H - 0.5)
-    ui = np.where(inside, u + 0.5, 0).astype(np.int64)
-    vi = np.where(inside, v + 0.5, 0).astype(np.int64)
+    inside = (U >= 0) & (V >= 0) & (U < W << 16) & (V < H << 16)
+    ui = np.where(inside, U >> 16, 0)
+    vi = np.where(inside, V >> 16, 0)
     return np.where(inside, MISS[map_[vi, ui]], MISS_OUTSIDE)
 
 
@@ -97,14 +98,17 @@ def _inside_quad(quad, u, v):
 
 
 def _samples_on_segments(p0, p1, counts):
-    """Points at fractions (k + 0.5) / n along each segment; returns pose index, t, u, v (flat)."""
+    """n samples at the centres of n equal steps along each segment, stepped in 16.16 fixed point as
+    the core does: F_k = floor((start + 0.5) 2^16) + k floor(step 2^16 + 1/2). Returns pose index, t, U, V, u, v."""
+    step = (p1 - p0) / counts[:, None]
+    F0 = np.floor((p0 + 0.5 * step + 0.5) * 65536.0).astype(np.int64)
+    dF = np.floor(step * 65536.0 + 0.5).astype(np.int64)
     owner = np.repeat(np.arange(len(counts)), counts)
     k = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
     n = counts[owner]
-    t = (k + 0.5) / n
-    step = (p1 - p0)[owner] / n[:, None]
-    uv = p0[owner] + (k + 0.5)[:, None] * step
-    return owner, t, uv[:, 0], uv[:, 1]
+    F = F0[owner] + k[:, None] * dF[owner]
+    uv = F / 65536.0 - 0.5
+    return owner, (k + 0.5) / n, F[:, 0], F[:, 1], uv[:, 0], uv[:, 1]
 
 
 def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_px=5.0,
@@ -139,10 +143,10 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                 out |= near & _inside_quad(quads[pose_idx, m], u, v)
             return out
 
-        def accumulate(kind, map_, pose_idx, limb, u, v, depth):
+        def accumulate(kind, map_, pose_idx, limb, U, V, u, v, depth):
             skip = hidden(pose_idx, limb, u, v, depth)
             keep = ~skip
-            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, u[keep], v[keep]))
+            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, U[keep], V[keep]))
             np.add.at(counts[kind], pose_idx[keep], 1)
 
         for limb in range(10):
@@ -159,20 +163,22 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
             if use_edges:
                 for p0, p1 in ((A0, B0), (A1, B1)):
                     cnt = _count(np.hypot(*(p1 - p0).T), edge_step_px, cap)
-                    owner, t, u, v = _samples_on_segments(p0, p1, cnt)
-                    accumulate("edge", emap, good[owner], limb, u, v, dA[owner] + t * (dB[owner] - dA[owner]))
+                    owner, t, U, V, u, v = _samples_on_segments(p0, p1, cnt)
+                    accumulate("edge", emap, good[owner], limb, U, V, u, v, dA[owner] + t * (dB[owner] - dA[owner]))
             if use_silhouettes:
                 length = np.hypot(*(0.5 * (B0 + B1 - A0 - A1)).T)
                 width = 0.5 * (np.hypot(*(A0 - A1).T) + np.hypot(*(B0 - B1).T))
                 na = _count(length, silhouette_grid_px, cap)
                 nw = _count(width, silhouette_grid_px, cap)
-                # Rows across the limb at t = (i + 0.5) / na, then nw points along each row.
-                row_owner, t, _, _ = _samples_on_segments(A0, B0, na)
-                left = A0[row_owner] + t[:, None] * (B0 - A0)[row_owner]
-                right = A1[row_owner] + t[:, None] * (B1 - A1)[row_owner]
-                depth = dA[row_owner] + t * (dB[row_owner] - dA[row_owner])
-                owner, _, u, v = _samples_on_segments(left, right, nw[row_owner])
-                accumulate("sil", smap, good[row_owner[owner]], limb, u, v, depth[owner])
+                # Column j along the limb at s = (j + 0.5) / nw across it, from the bottom edge to the top
+                # edge, with na samples each (the grid of the core, stepped along the limb).
+                col_owner = np.repeat(np.arange(len(nw)), nw)
+                s_ = (np.arange(nw.sum()) - np.repeat(np.cumsum(nw) - nw, nw) + 0.5) / nw[col_owner]
+                bottom = A0[col_owner] + s_[:, None] * (A1 - A0)[col_owner]
+                top = B0[col_owner] + s_[:, None] * (B1 - B0)[col_owner]
+                owner, t, U, V, u, v = _samples_on_segments(bottom, top, na[col_owner])
+                pose = col_owner[owner]
+                accumulate("sil", smap, good[pose], limb, U, V, u, v, dA[pose] + t * (dB[pose] - dA[pose]))
         scale = 255.0 * 255.0
         we = np.where(counts["edge"] > 0, sums["edge"] / (scale * np.maximum(counts["edge"], 1)), 0) if use_edges else np.zeros(n)
         ws = np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0) if use_silhouettes else np.zeros(n)
