@@ -106,3 +106,13 @@ def test_bad_input(walk):
     with pytest.raises(ValueError, match="unknown algorithm 'bogus'"):
         st.make_tracker("bogus", lik, seq.motion_prior)
     assert "alpha0=0.8" in repr(st.ApsoOptions()) and "budget=1000" in repr(st.ApsoOptions())
+
+
+def test_apf_crossover_keeps_particles_valid(walk):
+    seq, obs = walk
+    errors, estimates = run(seq, obs[:8], "apf", seed=0, crossover=True, crossover_rate=0.8)
+    assert np.all(np.isfinite(errors)) and errors.mean() < 2 * LIMITS_MM["apf"]
+    for est in estimates:
+        assert seq.body.is_valid(est.particles).all()
+    plain, _ = run(seq, obs[:8], "apf", seed=0)
+    assert not np.array_equal(errors, plain)  # the option changes the search

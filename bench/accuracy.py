@@ -1,0 +1,131 @@
+"""Accuracy checks behind the README's claims, on the built-in synthetic walk (hard nuisances):
+
+  budget     APSOPF at 1000 evaluations per frame against APF at 20 times that budget (issue 6's aim)
+  occlusion  the likelihood with and without self-occlusion handling, for APF and APSOPF
+  fig2       the paper's Fig. 2: log-likelihood of the ground truth against the best pose a long search
+             (APSOPF, 20000 evaluations, started at the truth) finds, frame by frame
+
+  python bench/accuracy.py [--frames 100] [--seeds 3] [--checks budget,occlusion,fig2] [--out DIR]
+
+Writes DIR/accuracy.json, DIR/fig2.png and prints Markdown tables. Mean errors are Eq. 9 (mm) over the
+tracked frames, averaged over seeds (± standard deviation over seeds).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _track(seq, algorithm, seed, budget, likelihood_options=None, **options):
+    from swarmtrack.tracking import track_sequence
+    t = time.perf_counter()
+    r = track_sequence(seq, algorithm, seed=seed, budget=budget, progress=False, plots=False, exports=False,
+                       likelihood_options=likelihood_options, **options)
+    return r["mean_error_weighted_mm"] if "mean_error_weighted_mm" in r else r["mean_error_mm"], time.perf_counter() - t
+
+
+def _row(values):
+    v = np.asarray(values, dtype=float)
+    return {"mean_mm": float(v.mean()), "std_mm": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
+            "per_seed_mm": v.round(2).tolist()}
+
+
+def budget_check(seq, seeds):
+    rows = {}
+    for label, algorithm, budget in (("APSOPF, 1000 evaluations", "apsopf", 1000),
+                                     ("APF, 1000 evaluations", "apf", 1000),
+                                     ("APF, 20000 evaluations", "apf", 20000)):
+        errors, seconds = zip(*[_track(seq, algorithm, s, budget) for s in seeds])
+        rows[label] = {**_row(errors), "seconds_per_run": float(np.mean(seconds))}
+    return rows
+
+
+def occlusion_check(seq, seeds):
+    rows = {}
+    for algorithm in ("apf", "apsopf"):
+        for occlusion in (False, True):
+            errors, seconds = zip(*[_track(seq, algorithm, s, 1000, {"self_occlusion": occlusion}) for s in seeds])
+            rows[f"{algorithm.upper()}, self_occlusion={occlusion}"] = {**_row(errors),
+                                                                      "seconds_per_run": float(np.mean(seconds))}
+    return rows
+
+
+def fig2_check(seq, out_dir, every=5, budget=20000):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import swarmtrack as st
+
+    lik = st.Likelihood(seq.body, seq.cameras)
+    frames, truth, best, best_error = [], [], [], []
+    for t in range(0, len(seq), every):
+        obs = seq.observation(t)
+        tracker = st.APSOPF(lik, seq.motion_prior, st.ApsoOptions(seed=t, budget=budget, particles=100,
+                                                                  early_stop=False))
+        tracker.initialise(seq.ground_truth.poses[t])
+        est = tracker.step(obs)
+        lik.set_observation(obs)
+        frames.append(t)
+        truth.append(float(lik.evaluate(seq.ground_truth.poses[t][None])[0]))
+        best.append(est.best_log_likelihood)
+        best_error.append(float(np.linalg.norm(seq.body.markers(est.best_pose) - seq.ground_truth.markers[t],
+                                               axis=1).mean()))
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(frames, truth, "k.-", label="ground truth")
+    ax.plot(frames, best, "r.-", label=f"best found ({budget} evaluations from the truth)")
+    ax.set_xlabel("frame")
+    ax.set_ylabel("log-likelihood")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "fig2.png", dpi=120)
+    plt.close(fig)
+    truth, best = np.array(truth), np.array(best)
+    return {"frames": frames, "truth": truth.round(4).tolist(), "best": best.round(4).tolist(),
+            "best_error_mm": np.round(best_error, 1).tolist(),
+            "fraction_best_above_truth": float(np.mean(best > truth)),
+            "mean_gap": float(np.mean(best - truth)), "mean_best_error_mm": float(np.mean(best_error))}
+
+
+def markdown(rows):
+    lines = ["| configuration | mean error (mm) | std over seeds | per seed | seconds per run |", "|---|---:|---:|---|---:|"]
+    for label, r in rows.items():
+        lines.append(f"| {label} | {r['mean_mm']:.1f} | {r['std_mm']:.1f} | {', '.join(f'{x:.1f}' for x in r['per_seed_mm'])}"
+                     f" | {r['seconds_per_run']:.1f} |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--checks", default="budget,occlusion,fig2")
+    ap.add_argument("--out", default="bench-accuracy")
+    args = ap.parse_args()
+    from swarmtrack.synth.generate import default_sequence
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    seq = default_sequence(frames=args.frames)
+    seeds = list(range(args.seeds))
+    result = {"sequence": seq.name, "frames": args.frames, "seeds": seeds}
+    checks = args.checks.split(",")
+    if "budget" in checks:
+        result["budget"] = budget_check(seq, seeds)
+        print("## APSOPF at 1000 evaluations against APF at 20000\n\n" + markdown(result["budget"]) + "\n")
+    if "occlusion" in checks:
+        result["occlusion"] = occlusion_check(seq, seeds)
+        print("## Self-occlusion handling in the likelihood\n\n" + markdown(result["occlusion"]) + "\n")
+    if "fig2" in checks:
+        f = result["fig2"] = fig2_check(seq, out)
+        print(f"## Fig. 2\n\nbest pose found scores above the ground truth in {100 * f['fraction_best_above_truth']:.0f}% "
+              f"of {len(f['frames'])} frames (mean gap {f['mean_gap']:+.3f}); those poses are "
+              f"{f['mean_best_error_mm']:.1f} mm from the truth on average. Plot: {out / 'fig2.png'}\n")
+    (out / "accuracy.json").write_text(json.dumps(result, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
