@@ -91,14 +91,17 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
     const std::int16_t* b = gy.ptr<std::int16_t>(y);
     const std::uint8_t* keep = near.empty() ? nullptr : near.ptr<std::uint8_t>(y);
     std::uint8_t* e = edge.data() + r;
-    for (int x = 0; x < width; ++x)
-      e[x] = (a[x] * a[x] + b[x] * b[x] > limit) && (!keep || keep[x]);
+    if (keep)
+      for (int x = 0; x < width; ++x) e[x] = (a[x] * a[x] + b[x] * b[x] > limit) & (keep[x] != 0);
+    else
+      for (int x = 0; x < width; ++x) e[x] = a[x] * a[x] + b[x] * b[x] > limit;
     for (int x = 1; x <= r; ++x) e[-x] = e[reflect(-x, width)], e[width - 1 + x] = e[reflect(width - 1 + x, width)];
     std::int32_t* h = rows.data() + static_cast<std::size_t>(y) * width;
-    for (int x = 0; x < width; ++x) {
-      std::int32_t acc = 0;
-      for (int j = 0; j < o.blur_ksize; ++j) acc += k[j] * e[x - r + j];
-      h[x] = acc;
+    std::fill(h, h + width, 0);
+    for (int j = 0; j < o.blur_ksize; ++j) {  // tap-major: each pass is a contiguous, vectorisable loop
+      const std::int32_t w = k[j];
+      const std::uint8_t* src = e - r + j;
+      for (int x = 0; x < width; ++x) h[x] += w * src[x];
     }
   }
   // Vertical pass; a one-pixel line sums to 2^14 * k[centre]: out = min(255, round(255 * sum / that)).
@@ -112,9 +115,13 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
       for (int x = 0; x < width; ++x) acc[x] += w * h[x];
     }
     std::uint8_t* dst = out + static_cast<std::size_t>(y) * width;
+    // floor((255 a + line / 2) / line) with a clipped to line: numerator and divisor are integers below
+    // 2^37, and a non-integer quotient is at least 1 / line > 2^-29 from the next integer, so the
+    // correctly rounded double division floors to the exact integer quotient (and vectorises).
+    const double divisor = static_cast<double>(line), half = static_cast<double>(line / 2);
     for (int x = 0; x < width; ++x) {
-      const std::int64_t v = (255 * static_cast<std::int64_t>(acc[x]) + line / 2) / line;
-      dst[x] = static_cast<std::uint8_t>(v > 255 ? 255 : v);
+      const double a = static_cast<double>(acc[x] < line ? acc[x] : line);
+      dst[x] = static_cast<std::uint8_t>((255.0 * a + half) / divisor);
     }
   }
 }
