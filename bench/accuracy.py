@@ -36,10 +36,12 @@ def _row(values):
 
 def budget_check(seq, seeds):
     rows = {}
-    for label, algorithm, budget in (("APSOPF, 1000 evaluations", "apsopf", 1000),
-                                     ("APF, 1000 evaluations", "apf", 1000),
-                                     ("APF, 20000 evaluations", "apf", 20000)):
-        errors, seconds = zip(*[_track(seq, algorithm, s, budget) for s in seeds])
+    for label, algorithm, budget, options in (("APSOPF, 1000 evaluations", "apsopf", 1000, {}),
+                                              ("APSOPF, 1000 evaluations, no early stop", "apsopf", 1000,
+                                               {"early_stop": False}),
+                                              ("APF, 1000 evaluations", "apf", 1000, {}),
+                                              ("APF, 20000 evaluations", "apf", 20000, {})):
+        errors, seconds = zip(*[_track(seq, algorithm, s, budget, **options) for s in seeds])
         rows[label] = {**_row(errors), "seconds_per_run": float(np.mean(seconds))}
     return rows
 
@@ -61,8 +63,11 @@ def fig2_check(seq, out_dir, every=5, budget=20000):
     import swarmtrack as st
 
     lik = st.Likelihood(seq.body, seq.cameras)
-    frames, truth, best, best_error = [], [], [], []
+    frames, truth, best, best_error, skipped = [], [], [], [], []
     for t in range(0, len(seq), every):
+        if not seq.body.is_valid(seq.ground_truth.poses[t]):  # the search cannot start at a pose the prior forbids
+            skipped.append(t)
+            continue
         obs = seq.observation(t)
         tracker = st.APSOPF(lik, seq.motion_prior, st.ApsoOptions(seed=t, budget=budget, particles=100,
                                                                   early_stop=False))
@@ -84,7 +89,8 @@ def fig2_check(seq, out_dir, every=5, budget=20000):
     fig.savefig(out_dir / "fig2.png", dpi=120)
     plt.close(fig)
     truth, best = np.array(truth), np.array(best)
-    return {"frames": frames, "truth": truth.round(4).tolist(), "best": best.round(4).tolist(),
+    return {"frames": frames, "skipped_invalid_truth": skipped, "truth": truth.round(4).tolist(),
+            "best": best.round(4).tolist(),
             "best_error_mm": np.round(best_error, 1).tolist(),
             "fraction_best_above_truth": float(np.mean(best > truth)),
             "mean_gap": float(np.mean(best - truth)), "mean_best_error_mm": float(np.mean(best_error))}
