@@ -1,5 +1,4 @@
 """Malformed Brown/PARSEC text files give a clear ValueError naming the file (hypothesis-generated)."""
-import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st_h
 

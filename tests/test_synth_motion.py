@@ -5,7 +5,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmtrack.body import JOINT_NAMES
 from swarmtrack.synth.retarget import J, motion_from_file
 
 pybullet_data = pytest.importorskip("pybullet_data")

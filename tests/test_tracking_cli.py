@@ -10,7 +10,6 @@ import time
 import numpy as np
 import pytest
 
-import swarmtrack as st
 from swarmtrack import dataspec
 from swarmtrack.body import read_poses
 from swarmtrack.cli import main

@@ -5,6 +5,7 @@
 #include <memory>
 #include <sstream>
 
+#include "options.hpp"
 #include "swarmtrack/features.hpp"
 
 namespace py = pybind11;
@@ -53,40 +54,19 @@ void check_size(const Extractor& e, int c, const ImageView& v, const std::string
 }  // namespace
 
 void bind_features(py::module_& m) {
-  py::class_<FeatureOptions>(m, "FeatureOptions", "Options of the edge and silhouette maps (see features.hpp).")
-      .def(py::init([](double edge_threshold, int blur_ksize, double blur_sigma, bool mask_edges_with_silhouette,
-                       int mask_dilation_px, int gmm_components, int gmm_iterations, double min_std,
-                       double foreground_odds) {
-             FeatureOptions o;
-             o.edge_threshold = edge_threshold, o.blur_ksize = blur_ksize, o.blur_sigma = blur_sigma;
-             o.mask_edges_with_silhouette = mask_edges_with_silhouette, o.mask_dilation_px = mask_dilation_px;
-             o.gmm_components = gmm_components, o.gmm_iterations = gmm_iterations, o.min_std = min_std;
-             o.foreground_odds = foreground_odds;
-             o.validate();
-             return o;
-           }),
-           py::kw_only(), py::arg("edge_threshold") = 20.0, py::arg("blur_ksize") = 7, py::arg("blur_sigma") = 1.5,
-           py::arg("mask_edges_with_silhouette") = false, py::arg("mask_dilation_px") = 5,
-           py::arg("gmm_components") = 3, py::arg("gmm_iterations") = 10, py::arg("min_std") = 6.0,
-           py::arg("foreground_odds") = 1.0)
-      .def_readonly("edge_threshold", &FeatureOptions::edge_threshold)
-      .def_readonly("blur_ksize", &FeatureOptions::blur_ksize)
-      .def_readonly("blur_sigma", &FeatureOptions::blur_sigma)
-      .def_readonly("mask_edges_with_silhouette", &FeatureOptions::mask_edges_with_silhouette)
-      .def_readonly("mask_dilation_px", &FeatureOptions::mask_dilation_px)
-      .def_readonly("gmm_components", &FeatureOptions::gmm_components)
-      .def_readonly("gmm_iterations", &FeatureOptions::gmm_iterations)
-      .def_readonly("min_std", &FeatureOptions::min_std)
-      .def_readonly("foreground_odds", &FeatureOptions::foreground_odds)
-      .def("__repr__", [](const FeatureOptions& o) {
-        std::ostringstream s;
-        s << "FeatureOptions(edge_threshold=" << o.edge_threshold << ", blur_ksize=" << o.blur_ksize
-          << ", blur_sigma=" << o.blur_sigma << ", mask_edges_with_silhouette="
-          << (o.mask_edges_with_silhouette ? "True" : "False") << ", mask_dilation_px=" << o.mask_dilation_px
-          << ", gmm_components=" << o.gmm_components << ", gmm_iterations=" << o.gmm_iterations
-          << ", min_std=" << o.min_std << ", foreground_odds=" << o.foreground_odds << ")";
-        return s.str();
-      });
+  {
+    OptionsBinder<FeatureOptions> b(m, "FeatureOptions", "Options of the edge and silhouette maps (see features.hpp).");
+    b.field<double>("edge_threshold", [](FeatureOptions& o) -> double& { return o.edge_threshold; })
+        .field<int>("blur_ksize", [](FeatureOptions& o) -> int& { return o.blur_ksize; })
+        .field<double>("blur_sigma", [](FeatureOptions& o) -> double& { return o.blur_sigma; })
+        .field<bool>("mask_edges_with_silhouette", [](FeatureOptions& o) -> bool& { return o.mask_edges_with_silhouette; })
+        .field<int>("mask_dilation_px", [](FeatureOptions& o) -> int& { return o.mask_dilation_px; })
+        .field<int>("gmm_components", [](FeatureOptions& o) -> int& { return o.gmm_components; })
+        .field<int>("gmm_iterations", [](FeatureOptions& o) -> int& { return o.gmm_iterations; })
+        .field<double>("min_std", [](FeatureOptions& o) -> double& { return o.min_std; })
+        .field<double>("foreground_odds", [](FeatureOptions& o) -> double& { return o.foreground_odds; });
+    b.finish([](const FeatureOptions& o) { o.validate(); });
+  }
 
   py::class_<Observation, std::shared_ptr<Observation>>(m, "Observation", "One frame's feature maps, all cameras.")
       .def(py::init([](const py::list& edges, const py::list& silhouettes) {

@@ -2,9 +2,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <sstream>
 
 #include "arrays.hpp"
+#include "options.hpp"
 #include "swarmtrack/likelihood.hpp"
 
 namespace py = pybind11;
@@ -12,33 +12,16 @@ namespace py = pybind11;
 namespace swarmtrack::bindings {
 
 void bind_likelihood(py::module_& m) {
-  py::class_<LikelihoodOptions>(m, "LikelihoodOptions", "Sampling and terms of the likelihood (see likelihood.hpp).")
-      .def(py::init([](double edge_step_px, double silhouette_grid_px, bool use_edges, bool use_silhouettes,
-                       bool self_occlusion, int threads) {
-             LikelihoodOptions o;
-             o.edge_step_px = edge_step_px, o.silhouette_grid_px = silhouette_grid_px;
-             o.use_edges = use_edges, o.use_silhouettes = use_silhouettes, o.self_occlusion = self_occlusion;
-             o.threads = threads;
-             o.validate();
-             return o;
-           }),
-           py::kw_only(), py::arg("edge_step_px") = 5.0, py::arg("silhouette_grid_px") = 10.0,
-           py::arg("use_edges") = true, py::arg("use_silhouettes") = true, py::arg("self_occlusion") = false,
-           py::arg("threads") = 0)
-      .def_readonly("edge_step_px", &LikelihoodOptions::edge_step_px)
-      .def_readonly("silhouette_grid_px", &LikelihoodOptions::silhouette_grid_px)
-      .def_readonly("use_edges", &LikelihoodOptions::use_edges)
-      .def_readonly("use_silhouettes", &LikelihoodOptions::use_silhouettes)
-      .def_readonly("self_occlusion", &LikelihoodOptions::self_occlusion)
-      .def_readonly("threads", &LikelihoodOptions::threads)
-      .def("__repr__", [](const LikelihoodOptions& o) {
-        std::ostringstream s;
-        s << "LikelihoodOptions(edge_step_px=" << o.edge_step_px << ", silhouette_grid_px=" << o.silhouette_grid_px
-          << ", use_edges=" << (o.use_edges ? "True" : "False") << ", use_silhouettes="
-          << (o.use_silhouettes ? "True" : "False") << ", self_occlusion=" << (o.self_occlusion ? "True" : "False")
-          << ", threads=" << o.threads << ")";
-        return s.str();
-      });
+  {
+    OptionsBinder<LikelihoodOptions> b(m, "LikelihoodOptions", "Sampling and terms of the likelihood (see likelihood.hpp).");
+    b.field<double>("edge_step_px", [](LikelihoodOptions& o) -> double& { return o.edge_step_px; })
+        .field<double>("silhouette_grid_px", [](LikelihoodOptions& o) -> double& { return o.silhouette_grid_px; })
+        .field<bool>("use_edges", [](LikelihoodOptions& o) -> bool& { return o.use_edges; })
+        .field<bool>("use_silhouettes", [](LikelihoodOptions& o) -> bool& { return o.use_silhouettes; })
+        .field<bool>("self_occlusion", [](LikelihoodOptions& o) -> bool& { return o.self_occlusion; })
+        .field<int>("threads", [](LikelihoodOptions& o) -> int& { return o.threads; });
+    b.finish([](const LikelihoodOptions& o) { o.validate(); });
+  }
 
   py::class_<Likelihood, std::shared_ptr<Likelihood>>(m, "Likelihood", "Edge + silhouette log-likelihood (Eq. 1-3).")
       .def(py::init<const BodyModel&, const std::vector<Camera>&, const LikelihoodOptions&>(), py::arg("body"),

@@ -38,12 +38,13 @@ def read_numbers(path, expected=None, what="numbers"):
 
 
 def write_atomically(path, text):
-    """Write text to path through a temporary file in the same folder, so readers never see half."""
+    """Write text (str or bytes) to path through a temporary file in the same folder, so readers never
+    see half a file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w") as f:
+        with os.fdopen(fd, "wb" if isinstance(text, bytes) else "w") as f:
             f.write(text)
         os.replace(tmp, path)
     except BaseException:

@@ -8,14 +8,13 @@ Reading goes through OpenCV, which accepts every valid BMP.
 """
 from __future__ import annotations
 
-import os
 import struct
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from swarmtrack.errors import FormatError
+from swarmtrack.textfiles import write_atomically
 
 FILE_HEADER_SIZE = 14
 INFO_HEADER_SIZE = 40
@@ -56,18 +55,7 @@ def encode_grey_bmp(image) -> bytes:
 
 def write_grey_bmp(path, image) -> None:
     """Write a (H, W) uint8 image as an 8-bit greyscale BMP, atomically (readers never see half a file)."""
-    data = encode_grey_bmp(image)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomically(path, encode_grey_bmp(image))
 
 
 def read_bmp(path, grey=True) -> np.ndarray:

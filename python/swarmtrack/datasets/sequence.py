@@ -7,12 +7,11 @@ and the motion prior. Every loader (synthetic, Brown/PARSEC, HumanEva, our own l
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence as Seq
+from typing import Callable, Optional
 
 import numpy as np
 
 from swarmtrack.body import BodyModel
-from swarmtrack.camera import Camera
 from swarmtrack.datasets.motion_prior import MotionPrior
 
 

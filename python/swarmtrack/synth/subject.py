@@ -143,7 +143,6 @@ def make_subject(seed=0, body: BodyModel | None = None, variation=1.0, colour_rn
         cap(farm, Lf + 0.25 * hand, Lf + 0.6 * hand, (22, 44, 50), (18, 40, 40), "skin", f0=8, f1=12)
 
     axes = canonical_axes(BodyModel(default.limbs, L, default.motion_std, default.lower, default.upper))
-    n = len(parts)
     limb = np.array([p[0] for p in parts])
     A = axes[limb]                                        # (P, 3, 3) canonical -> local
     c0 = np.einsum("pij,pj->pi", A, np.array([p[1] for p in parts]))
