@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "swarmtrack/thread_pool.hpp"
+
 namespace swarmtrack {
 
 void SwarmOptions::validate() const {
@@ -47,11 +49,13 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   // x^{i,0} ~ N(p^i_{t-1} + shift, P_0)
   RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof);
-  double noise[kDof];
-  for (int i = 0; i < n; ++i) {
-    rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
-    for (int d = 0; d < kDof; ++d) x(i, d) = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
-  }
+  likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int) {
+    double noise[kDof];
+    for (std::size_t i = begin; i < end; ++i) {
+      rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
+      for (int d = 0; d < kDof; ++d) x(i, d) = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
+    }
+  }, 4);
   replace_invalid(x, pbest_, 0);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
   RowMatrixXd pbest;
