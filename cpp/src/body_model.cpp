@@ -301,6 +301,12 @@ bool self_intersecting(const BodyModel& model, const Workspace& ws) {
   return false;
 }
 
+bool is_valid(const BodyModel& model, const double* q, Workspace& ws) {
+  if (!within_limits(model, q)) return false;  // cheap test first
+  forward_kinematics(model, q, ws);
+  return !self_intersecting(model, ws);
+}
+
 namespace {
 template <typename PerPose>
 void for_each_pose(const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool, PerPose per_pose) {
@@ -343,14 +349,7 @@ void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& 
 
 void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
                     ThreadPool& pool) {
-  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
-    if (!within_limits(model, q)) {
-      out[i] = false;
-      return;
-    }
-    forward_kinematics(model, q, ws);
-    out[i] = !self_intersecting(model, ws);
-  });
+  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) { out[i] = is_valid(model, q, ws); });
 }
 
 }  // namespace swarmtrack

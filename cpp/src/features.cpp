@@ -142,7 +142,7 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
   const double var_floor = o.min_std * o.min_std;
 
   pool.run(P, [&](std::size_t begin, std::size_t end, int) {
-    std::vector<double> x(k * C), lum(k), r(k * K), mu(K * C), var(K * C), w(K), logp(K);
+    std::vector<double> x(k * C), lum(k), r(k * K), mu(K * C), var(K * C), w(K), logp(K), gmean(C), gvar(C);
     std::vector<int> order(k);
     for (std::size_t p = begin; p < end; ++p) {
       for (int i = 0; i < k; ++i) {
@@ -150,7 +150,8 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
         for (int c = 0; c < C; ++c) lum[i] += x[i * C + c] = frames[i].data[p * C + c];
       }
       // Global statistics: the initial variance and the reset value of an empty component.
-      std::vector<double> gmean(C, 0), gvar(C, 0);
+      std::fill(gmean.begin(), gmean.end(), 0.0);
+      std::fill(gvar.begin(), gvar.end(), 0.0);
       for (int c = 0; c < C; ++c) {
         for (int i = 0; i < k; ++i) gmean[c] += x[i * C + c] / k;
         for (int i = 0; i < k; ++i) gvar[c] += (x[i * C + c] - gmean[c]) * (x[i * C + c] - gmean[c]) / k;
@@ -307,9 +308,13 @@ Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
       } else {
         background_[c]->classify(im, m.silhouette.data());
       }
-      std::vector<std::uint8_t> grey(P);
-      rgb_to_grey(im, grey.data());
-      edge_distance_map(grey.data(), im.width, im.height, options_, m.silhouette.data(), m.edge.data());
+      std::vector<std::uint8_t> grey;  // a grey image is used as it is
+      if (im.channels == 3) {
+        grey.resize(P);
+        rgb_to_grey(im, grey.data());
+      }
+      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
+                        m.edge.data());
     }
   }, 1);
   return obs;

@@ -82,20 +82,24 @@ inline FixedLine fixed_line(double u, double v, double su, double sv) {
           static_cast<std::int64_t>(std::floor(su * kFixedOne + 0.5)),
           static_cast<std::int64_t>(std::floor(sv * kFixedOne + 0.5))};
 }
+// (255 - v)^2 at a fixed-point position; outside the image counts as v = 0.
+inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, std::int64_t U, std::int64_t V) {
+  if (U < 0 || V < 0 || U >= (static_cast<std::int64_t>(w) << 16) || V >= (static_cast<std::int64_t>(h) << 16))
+    return kMissOutside;
+  return kMiss.value[map[(V >> 16) * w + (U >> 16)]];
+}
 // Sum of (255 - v)^2 over n samples; `checked` tests every sample against the image.
 inline std::uint64_t sum_line(const std::uint8_t* map, int w, int h, const FixedLine& f, int n, bool checked) {
   std::uint64_t sum = 0;
   std::int64_t U = f.u0, V = f.v0;
-  if (!checked) {  // inside the image: 32-bit positions suffice
+  if (!checked) {  // inside the image (widths below 2^15): 32-bit positions suffice
     std::int32_t u = static_cast<std::int32_t>(U), v = static_cast<std::int32_t>(V);
     const std::int32_t du = static_cast<std::int32_t>(f.du), dv = static_cast<std::int32_t>(f.dv);
     std::uint32_t part = 0;  // at most 65025 * n, n capped far below 2^16
     for (int k = 0; k < n; ++k, u += du, v += dv) part += kMiss.value[map[(v >> 16) * w + (u >> 16)]];
     return part;
   }
-  const std::int64_t W = static_cast<std::int64_t>(w) << 16, H = static_cast<std::int64_t>(h) << 16;
-  for (int k = 0; k < n; ++k, U += f.du, V += f.dv)
-    sum += (U >= 0 && V >= 0 && U < W && V < H) ? kMiss.value[map[(V >> 16) * w + (U >> 16)]] : kMissOutside;
+  for (int k = 0; k < n; ++k, U += f.du, V += f.dv) sum += miss_at(map, w, h, U, V);
   return sum;
 }
 inline double fixed_u(const FixedLine& f, int k) { return (f.u0 + k * f.du) / kFixedOne - 0.5; }
@@ -146,10 +150,7 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
     : model_(model), cameras_(cameras), options_(options) {
   options.validate();
   if (cameras.empty()) throw std::invalid_argument("likelihood: need at least one camera");
-  for (const Camera& c : cameras_) {
-    centres_.push_back(c.centre_in_world());
-    max_r2_.push_back(monotonic_distortion_r2(c));
-  }
+  for (const Camera& c : cameras_) max_r2_.push_back(monotonic_distortion_r2(c));
   pool_ = std::make_unique<ThreadPool>(options.threads);
 }
 
@@ -240,15 +241,27 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
       constexpr double margin = 0.01;
       return u >= -0.5 + margin && v >= -0.5 + margin && u < W - 0.5 - margin && v < H - 0.5 - margin;
     };
-    auto miss_fixed = [&](const std::uint8_t* map, const FixedLine& f, int k) -> std::uint32_t {
-      const std::int64_t U = f.u0 + k * f.du, V = f.v0 + k * f.dv;
-      if (U < 0 || V < 0 || U >= (static_cast<std::int64_t>(W) << 16) || V >= (static_cast<std::int64_t>(H) << 16))
-        return kMissOutside;
-      return kMiss.value[map[(V >> 16) * W + (U >> 16)]];
-    };
-
     std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
+    // Adds the n samples of line f of limb l (edge line or silhouette column, both running from the limb's
+    // bottom end to its top end) to sum and count; only self-occlusion and recording need each position.
+    auto add_line = [&](bool edge, int l, const FixedLine& f, int n, bool checked, std::uint64_t& sum, long& count) {
+      const std::uint8_t* map = edge ? edge_map : sil_map;
+      if (!occlusion && !Sink::kRecords) {
+        sum += sum_line(map, W, H, f, n, checked);
+        count += n;
+        return;
+      }
+      const LimbView& lv = views[l];
+      for (int k = 0; k < n; ++k) {
+        const double u = fixed_u(f, k), v = fixed_v(f, k);
+        const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (k + 0.5) / n * (lv.depth_b - lv.depth_a));
+        if (Sink::kRecords) edge ? sink.edge(c, l, u, v, !skip) : sink.silhouette(c, l, u, v, !skip);
+        if (skip) continue;
+        sum += miss_at(map, W, H, f.u0 + k * f.du, f.v0 + k * f.dv);
+        ++count;
+      }
+    };
     for (int l = 0; l < kLimbs; ++l) {
       const LimbView& lv = views[l];
       if (!lv.ok) {  // behind the camera or outside the lens model: counts as outside
@@ -264,20 +277,7 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
           const double* ln = lines[side];
           const double du = ln[2] - ln[0], dv = ln[3] - ln[1];
           const int n = capped_count(std::sqrt(du * du + dv * dv), options_.edge_step_px, cap);
-          const FixedLine f = fixed_line(ln[0], ln[1], du / n, dv / n);
-          if (!occlusion && !Sink::kRecords) {
-            edge_sum += sum_line(edge_map, W, H, f, n, checked[side]);
-            edge_n += n;
-            continue;
-          }
-          for (int k = 0; k < n; ++k) {
-            const double u = fixed_u(f, k), v = fixed_v(f, k);
-            const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (k + 0.5) / n * (lv.depth_b - lv.depth_a));
-            if (Sink::kRecords) sink.edge(c, l, u, v, !skip);
-            if (skip) continue;
-            edge_sum += miss_fixed(edge_map, f, k);
-            ++edge_n;
-          }
+          add_line(true, l, fixed_line(ln[0], ln[1], du / n, dv / n), n, checked[side], edge_sum, edge_n);
         }
       }
       if (options_.use_silhouettes) {
@@ -293,20 +293,7 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
           const double s = (j + 0.5) / nw;
           const double bu = lv.a0u + s * (lv.a1u - lv.a0u), bv = lv.a0v + s * (lv.a1v - lv.a0v);
           const double tu = lv.b0u + s * (lv.b1u - lv.b0u), tv = lv.b0v + s * (lv.b1v - lv.b0v);
-          const FixedLine f = fixed_line(bu, bv, (tu - bu) / na, (tv - bv) / na);
-          if (!occlusion && !Sink::kRecords) {
-            sil_sum += sum_line(sil_map, W, H, f, na, checked);
-            sil_n += na;
-            continue;
-          }
-          for (int i = 0; i < na; ++i) {
-            const double u = fixed_u(f, i), v = fixed_v(f, i);
-            const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (i + 0.5) / na * (lv.depth_b - lv.depth_a));
-            if (Sink::kRecords) sink.silhouette(c, l, u, v, !skip);
-            if (skip) continue;
-            sil_sum += miss_fixed(sil_map, f, i);
-            ++sil_n;
-          }
+          add_line(false, l, fixed_line(bu, bv, (tu - bu) / na, (tv - bv) / na), na, checked, sil_sum, sil_n);
         }
       }
     }

@@ -122,11 +122,7 @@ void Tracker::propagate(const RowMatrixXd& parents, const PoseVector& shift, con
         rng_.normals(frame, static_cast<std::uint32_t>(i), iteration, Stream::kPropagate, static_cast<std::uint32_t>(attempt),
                      noise, kDof);
         for (int d = 0; d < kDof; ++d) out(i, d) = parent[d] + shift[d] + scale[d] * noise[d];
-        ok = within_limits(model_, out.row(i).data());
-        if (ok) {
-          forward_kinematics(model_, out.row(i).data(), ws);
-          ok = !self_intersecting(model_, ws);
-        }
+        ok = is_valid(model_, out.row(i).data(), ws);
       }
       if (!ok) out.row(i) = parent;  // the parent was valid: keep it rather than an impossible pose
     }

@@ -94,6 +94,8 @@ void markers_from_joints(const Workspace& ws, double* out);
 bool within_limits(const BodyModel& model, const double* q);
 // Needs forward_kinematics(model, q, ws) first.
 bool self_intersecting(const BodyModel& model, const Workspace& ws);
+// The hard prior of one pose: within the joint limits and not self-intersecting (uses ws as scratch).
+bool is_valid(const BodyModel& model, const double* q, Workspace& ws);
 // Squared distance between segments [p0, p1] and [q0, q1], with the closest parameters s, t in [0, 1].
 double segment_distance_squared(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                                 const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, double& s,

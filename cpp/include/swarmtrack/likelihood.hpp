@@ -75,7 +75,6 @@ class Likelihood {
 
   BodyModel model_;
   std::vector<Camera> cameras_;
-  std::vector<Eigen::Vector3d> centres_;
   std::vector<double> max_r2_;
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;

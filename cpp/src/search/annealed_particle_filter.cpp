@@ -63,9 +63,7 @@ void AnnealedParticleFilter::crossover(RowMatrixXd& particles, std::uint32_t lay
     for (int p = 0; p < 5; ++p)
       if (pick[p] < 0.5)
         for (int d = parts[p][0]; d < parts[p][1]; ++d) particles(i, d) = before(partner, d);
-    forward_kinematics(model_, particles.row(i).data(), ws);
-    if (!within_limits(model_, particles.row(i).data()) || self_intersecting(model_, ws))
-      particles.row(i) = before.row(i);  // keep only valid offspring
+    if (!is_valid(model_, particles.row(i).data(), ws)) particles.row(i) = before.row(i);  // keep only valid offspring
   }
 }
 

@@ -68,13 +68,13 @@ def add_sweep_arguments(p, seeds_default=5):
 
 def parse_seeds(value):
     if isinstance(value, int):
-        return O.positive("seeds", value)
+        return O.whole_number("seeds", value)
     if isinstance(value, (list, tuple)):
         return [int(v) for v in value]
     text = str(value)
     if "," in text:
         return O.parse_list(text, int, "--seeds")
-    return O.positive("seeds", text)
+    return O.whole_number("seeds", text)
 
 
 def sweep_settings(s):
@@ -85,12 +85,12 @@ def sweep_settings(s):
     if not algorithms:
         raise UserError("--algorithms: give at least one strategy")
     parse_executor(s["executor"])
-    workers = O.positive("workers", s["workers"]) if s["workers"] is not None else None
-    threads = O.positive("threads", s["threads"]) if s["threads"] is not None else None
+    workers = O.whole_number("workers", s["workers"]) if s["workers"] is not None else None
+    threads = O.whole_number("threads", s["threads"]) if s["threads"] is not None else None
     noise = O.parse_list(s["noise_levels"], float, "--noise-levels")
-    budgets = [O.positive("budgets", b) for b in O.parse_list(s["budgets"], int, "--budgets") or []] or None
+    budgets = [O.whole_number("budgets", b) for b in O.parse_list(s["budgets"], int, "--budgets") or []] or None
     return dict(algorithms=algorithms, seeds=parse_seeds(s["seeds"]), executor=s["executor"],
-                budget=O.positive("budget", s["budget"]), frames=O.parse_frames(s["frames"]), workers=workers,
+                budget=O.whole_number("budget", s["budget"]), frames=O.parse_frames(s["frames"]), workers=workers,
                 threads=threads, noise_levels=noise, budgets=budgets,
                 options=O.tracker_options(s["option"], algorithms), video=bool(s["video"]), progress=not s["quiet"])
 

@@ -54,7 +54,7 @@ def run(args):
     frames = O.parse_frames(s["frames"])
     if not isinstance(frames, int):
         raise UserError("--frames: the demo takes a frame count N")
-    frames = O.positive("frames", frames)
+    frames = O.whole_number("frames", frames)
     noise = str(s["noise"])
     from swarmtrack.synth.scene import parse_noise
     try:

@@ -185,23 +185,14 @@ def common_arguments(p):
     p.add_argument("--quiet", action="store_true", default=None, help="no progress bars or summary")
 
 
-def positive(name, value):
+def whole_number(name, value, minimum=1):
+    """The integer value of option --name, at least minimum (UserError otherwise)."""
     try:
         v = int(value)
     except (TypeError, ValueError):
         raise UserError(f"--{name}: expected a whole number, got {value!r}") from None
-    if v < 1:
-        raise UserError(f"--{name}: expected a positive number, got {v}")
-    return v
-
-
-def non_negative(name, value):
-    try:
-        v = int(value)
-    except (TypeError, ValueError):
-        raise UserError(f"--{name}: expected a whole number, got {value!r}") from None
-    if v < 0:
-        raise UserError(f"--{name}: expected zero or more, got {v}")
+    if v < minimum:
+        raise UserError(f"--{name}: expected {'a positive number' if minimum == 1 else f'at least {minimum}'}, got {v}")
     return v
 
 

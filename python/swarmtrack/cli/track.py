@@ -62,8 +62,8 @@ def run(args):
     algorithm = check_algorithm(s["algorithm"])
     if not s["out"]:
         raise UserError("--out RESULT_DIR is required")
-    budget = O.positive("budget", s["budget"])
-    threads = O.non_negative("threads", s["threads"])
+    budget = O.whole_number("budget", s["budget"])
+    threads = O.whole_number("threads", s["threads"], minimum=0)
     frames = O.parse_frames(s["frames"])
     tracker_options = O.tracker_options(s["option"], [algorithm])
     load_options = O.load_options(s)
