@@ -12,8 +12,16 @@ pytest.importorskip("bvhio")
 MOTIONS = Path(pybullet_data.getDataPath()) / "data" / "motions"
 
 
-@pytest.mark.parametrize("clip", ["walk", "run", "jump", "punch", "kick"])
+SHIPPED_CLIPS = sorted(p.stem.removeprefix("humanoid3d_") for p in MOTIONS.glob("humanoid3d_*.txt"))
+
+
+def test_the_shipped_clips_are_found():
+    assert len(SHIPPED_CLIPS) >= 10 and "walk" in SHIPPED_CLIPS  # else the test below would run on nothing
+
+
+@pytest.mark.parametrize("clip", SHIPPED_CLIPS)
 def test_deepmimic_retargeting_error_is_small(clip):
+    # Every clip pybullet ships (15, from walking to backflips and getting up from the floor).
     c = motion_from_file(MOTIONS / f"humanoid3d_{clip}.txt")
     # Forward kinematics is rigid: bone lengths do not change over the clip.
     for a, b in (("left_hip", "left_knee"), ("right_knee", "right_ankle"), ("left_elbow", "left_wrist")):

@@ -108,17 +108,19 @@ BodyShape BodyShape::default_adult() {
 PoseParameters PoseParameters::default_limits() {
   // Zero pose: upright, facing +x, left side +y, arms straight backwards; the arms hang at
   // q17 = -pi/2 (left) and q23 = +pi/2 (right). Flexion signs follow from the chain (see notes).
+  // The pelvis rotation is the body's global orientation, not a joint: q0 in [-pi/2, pi/2] and q1 in
+  // [-pi, pi] with a free heading q2 reach every orientation (lying, rolling, flipping).
   const double big = 16 * kPi, room = 1e4;
   PoseParameters p;
   // clang-format off
-  const double lo[kDof] = {-0.8, -0.8, -big, -room, -room, -room,
+  const double lo[kDof] = {-kPi / 2, -kPi, -big, -room, -room, -room,
                            -0.6, -0.7, -0.8, -2.6,     // left hip (abduction +), left knee (flexion -)
                            -0.6, -0.7, -0.8, -2.6,     // right hip (abduction -), right knee
                            -0.35, -0.35, -0.6, -3.4, -1.6, -2.6,   // left clavicle, shoulder, elbow (flexion -)
                            -0.35, -0.35, -0.6, 0.3, -1.6, -0.05,   // right clavicle, shoulder, elbow (flexion +)
                            -0.5, -0.8,                 // thorax bend, twist
                            -0.6, -0.8, -1.2};          // head
-  const double hi[kDof] = {0.8, 0.8, big, room, room, room,
+  const double hi[kDof] = {kPi / 2, kPi, big, room, room, room,
                            0.6, 2.2, 0.8, 0.05,
                            0.6, 2.2, 0.8, 0.05,
                            0.35, 0.35, 1.8, -0.3, 1.6, 0.05,
