@@ -186,8 +186,7 @@ void Likelihood::require_observation() const {
 }
 
 template <typename Sink>
-double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) const {
-  forward_kinematics(model_, q, ws);
+double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   const BodyShape& shape = model_.shape();
   const bool occlusion = options_.self_occlusion;
   double total = 0;
@@ -307,8 +306,15 @@ double Likelihood::evaluate_with(const double* q, Workspace& ws, Sink& sink) con
 
 double Likelihood::evaluate_one(const double* q, Workspace& ws) const {
   require_observation();
+  forward_kinematics(model_, q, ws);
   NoSink sink;
-  return evaluate_with(q, ws, sink);
+  return evaluate_with(ws, sink);
+}
+
+double Likelihood::evaluate_posed(const Workspace& ws) const {
+  require_observation();
+  NoSink sink;
+  return evaluate_with(ws, sink);
 }
 
 void Likelihood::evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const {
@@ -316,23 +322,28 @@ void Likelihood::evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* ou
   pool_->run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
     Workspace ws;
     NoSink sink;
-    for (std::size_t i = begin; i < end; ++i) out[i] = evaluate_with(poses.row(static_cast<Eigen::Index>(i)).data(), ws, sink);
+    for (std::size_t i = begin; i < end; ++i) {
+      forward_kinematics(model_, poses.row(static_cast<Eigen::Index>(i)).data(), ws);
+      out[i] = evaluate_with(ws, sink);
+    }
   }, 8);
 }
 
 void Likelihood::terms(const double* q, double* out) const {
   require_observation();
   Workspace ws;
+  forward_kinematics(model_, q, ws);
   RecordingSink sink(cameras());
-  evaluate_with(q, ws, sink);
+  evaluate_with(ws, sink);
   std::copy(sink.terms.begin(), sink.terms.end(), out);
 }
 
 SamplePoints Likelihood::sample_points(const double* q) const {
   require_observation();
   Workspace ws;
+  forward_kinematics(model_, q, ws);
   RecordingSink sink(cameras());
-  evaluate_with(q, ws, sink);
+  evaluate_with(ws, sink);
   return std::move(sink.points);
 }
 

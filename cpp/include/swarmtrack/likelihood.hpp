@@ -62,6 +62,8 @@ class Likelihood {
   bool has_observation() const { return observation_ != nullptr; }
 
   double evaluate_one(const double* q, Workspace& ws) const;
+  // The same for a pose whose forward kinematics ws already holds (the hard prior computed it).
+  double evaluate_posed(const Workspace& ws) const;
   // (n, 31) -> out[n]; parallel over poses, identical results for any thread count.
   void evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const;
   // Per camera (w_e, w_s) and sample counts (n_e, n_s) of one pose: out is cameras x 4.
@@ -70,7 +72,7 @@ class Likelihood {
 
  private:
   template <typename Sink>
-  double evaluate_with(const double* q, Workspace& ws, Sink& sink) const;
+  double evaluate_with(const Workspace& ws, Sink& sink) const;
   void require_observation() const;
 
   BodyModel model_;
