@@ -29,13 +29,15 @@ target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cp
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
 target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra)
 # x86-64-v2 (SSE4.2, every x86-64 CPU since about 2009) gives floor/ceil/round as single instructions;
-# -march=native is an option for a build that stays on its machine. No FMA contraction either way, so
-# results are the same on every x86-64 machine.
+# hot loops add AVX2/AVX-512 variants chosen at run time (swarmtrack/simd.hpp); -march=native is an
+# option for a build that stays on its machine. Never FMA contraction, so results are the same on every
+# x86-64 machine and match the NumPy reference.
 option(SWARMTRACK_NATIVE "Compile with -march=native" OFF)
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-march=x86-64-v2 SWARMTRACK_HAS_X86_64_V2)
+target_compile_options(swarmtrack_core PUBLIC -ffp-contract=off)
 if(SWARMTRACK_NATIVE)
-  target_compile_options(swarmtrack_core PUBLIC -march=native -ffp-contract=off)
+  target_compile_options(swarmtrack_core PUBLIC -march=native)
 elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()

@@ -1,0 +1,40 @@
+// Runtime CPU dispatch for the hot loops. One build runs on every x86-64 CPU and uses AVX2 or AVX-512
+// where the CPU has them: SWARMTRACK_CLONES makes GCC compile a function once per listed level and pick
+// one when the library loads (an ifunc); explicit-intrinsics kernels are compiled with SWARMTRACK_AVX512
+// and chosen with cpu_has_avx512(). Every variant gives bit-identical results: integer code is exact and
+// floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still matches.
+#pragma once
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define SWARMTRACK_X86_DISPATCH 1
+#define SWARMTRACK_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#define SWARMTRACK_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,bmi2")))
+#define SWARMTRACK_AVX2 __attribute__((target("avx2,bmi2")))
+#else
+#define SWARMTRACK_X86_DISPATCH 0
+#define SWARMTRACK_CLONES
+#endif
+
+namespace swarmtrack {
+
+// What the running CPU offers; the answers are fixed for the life of the process.
+inline bool cpu_has_avx512() {
+#if SWARMTRACK_X86_DISPATCH
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+  return yes;
+#else
+  return false;
+#endif
+}
+
+inline bool cpu_has_avx2() {
+#if SWARMTRACK_X86_DISPATCH
+  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+  return yes;
+#else
+  return false;
+#endif
+}
+
+}  // namespace swarmtrack
