@@ -1,6 +1,6 @@
 // swarmtrack_bench: times the C++ core on 1 and 2 threads and prints JSON (medians over repeats).
 //
-//   swarmtrack_bench [--repeats R] [--poses N]
+//   swarmtrack_bench [--repeats R] [--poses N] [--trackers-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -72,11 +72,13 @@ Camera bench_camera() {
 
 int main(int argc, char** argv) {
   int repeats = 15, n = 20000;
+  bool trackers_only = false;  // skip the FK, projection, feature and likelihood benches
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--poses") && i + 1 < argc) n = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--trackers-only")) trackers_only = true;
     else {
-      std::fprintf(stderr, "usage: swarmtrack_bench [--repeats R] [--poses N]\n");
+      std::fprintf(stderr, "usage: swarmtrack_bench [--repeats R] [--poses N] [--trackers-only]\n");
       return 2;
     }
   }
@@ -85,6 +87,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   const BodyModel model = BodyModel::default_model();
+  std::printf("{\n  \"machine\": {\"hardware_threads\": %d},\n  \"settings\": {\"poses\": %d, \"repeats\": %d},\n",
+              ThreadPool::hardware_threads(), n, repeats);
+  const int thread_counts[] = {1, 2};
+  const bench::Scene scene = bench::make_scene(model);
+  std::vector<ImageView> images;
+  for (const auto& im : scene.images) images.push_back(bench::view(im));
+  if (!trackers_only) {
   const RowMatrixXd poses = random_valid_poses(model, n, 1);
   std::vector<double> markers(static_cast<std::size_t>(n) * kMarkers * 3);
   const Camera cam = bench_camera();
@@ -92,9 +101,6 @@ int main(int argc, char** argv) {
   std::vector<double> uv(points.rows() * 2);
   std::vector<char> front(points.rows());
 
-  std::printf("{\n  \"machine\": {\"hardware_threads\": %d},\n  \"settings\": {\"poses\": %d, \"repeats\": %d},\n",
-              ThreadPool::hardware_threads(), n, repeats);
-  const int thread_counts[] = {1, 2};
   double fk[2], proj[2];
   for (int k = 0; k < 2; ++k) {
     ThreadPool pool(thread_counts[k]);
@@ -110,9 +116,6 @@ int main(int argc, char** argv) {
               "\"speedup_2_over_1\": %.3f},\n", proj[0], proj[1], proj[1] / proj[0]);
 
   // Features and likelihood on the default setting: 4 cameras, 644x488, default options, 1000 poses.
-  const bench::Scene scene = bench::make_scene(model);
-  std::vector<ImageView> images;
-  for (const auto& im : scene.images) images.push_back(bench::view(im));
   double features_ms[2];
   std::shared_ptr<const Observation> obs;
   for (int k = 0; k < 2; ++k) {
@@ -154,6 +157,7 @@ int main(int argc, char** argv) {
               "\"speedup_2_over_1\": %.3f, \"us_per_evaluation_per_core\": %.3f, \"samples_per_evaluation\": %.0f, "
               "\"poses\": %d, \"cameras\": 4, \"image\": \"644x488\"},\n",
               evals[0], evals[1], evals[1] / evals[0], 1e6 / evals[0], samples, n_lik);
+  }  // !trackers_only
 
   // Trackers: frames per second at 1000 evaluations per frame, feature extraction of the frame included.
   MotionPrior prior;
