@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "swarmtrack/simd.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
@@ -32,17 +33,31 @@ void FeatureOptions::validate() const {
   require(std::isfinite(foreground_odds) && foreground_odds > 0, "foreground_odds must be > 0");
 }
 
+namespace {
+
+// OpenCV's fixed-point RGB2GRAY: (4899 R + 9617 G + 1868 B + 2^13) >> 14.
+SWARMTRACK_CLONES
+void rgb_to_grey_row(const std::uint8_t* rgb, std::size_t n, std::uint8_t* out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* p = rgb + 3 * i;
+    out[i] = static_cast<std::uint8_t>((4899 * p[0] + 9617 * p[1] + 1868 * p[2] + 8192) >> 14);
+  }
+}
+
+SWARMTRACK_CLONES
+void mask_to_silhouette(const std::uint8_t* mask, std::size_t n, std::uint8_t* out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = mask[i] ? 255 : 0;
+}
+
+}  // namespace
+
 void rgb_to_grey(const ImageView& image, std::uint8_t* out) {
   const std::size_t n = static_cast<std::size_t>(image.width) * image.height;
   if (image.channels == 1) {
     std::copy(image.data, image.data + n, out);
     return;
   }
-  // OpenCV's fixed-point RGB2GRAY: (4899 R + 9617 G + 1868 B + 2^13) >> 14.
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* p = image.data + 3 * i;
-    out[i] = static_cast<std::uint8_t>((4899 * p[0] + 9617 * p[1] + 1868 * p[2] + 8192) >> 14);
-  }
+  rgb_to_grey_row(image.data, n, out);
 }
 
 std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma) {
@@ -61,8 +76,11 @@ std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma) {
   return q;
 }
 
-void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
-                       const std::uint8_t* silhouette, std::uint8_t* out) {
+namespace {
+
+// The original general path, for kernels the fast path cannot take (see edge_distance_map).
+void edge_distance_map_general(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
+                               const std::uint8_t* silhouette, std::uint8_t* out) {
   const cv::Mat g(height, width, CV_8UC1, const_cast<std::uint8_t*>(grey));
   cv::Mat gx, gy;
   cv::Sobel(g, gx, CV_16S, 1, 0, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
@@ -124,6 +142,131 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
       dst[x] = static_cast<std::uint8_t>((255.0 * a + half) / divisor);
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+int reflect101(int i, int n) {
+  if (n == 1) return 0;
+  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
+  return i;
+}
+
+// Row kernels of the fast edge map, written as plain loops that GCC vectorises for each clone. The map is
+// built row by row: Sobel of grey rows y-1..y+1 -> binary edges -> horizontal blur into a ring of 2r+1
+// rows -> vertical blur of the ring -> scaled output row; everything stays in L1/L2.
+
+// Binary edges of one row as 16-bit masks (0 or 0xFFFF), so that a blur tap is an AND. Exact integer
+// Sobel (the same numbers as OpenCV's CV_16S 3x3 with BORDER_REFLECT_101): s and d (width + 2 entries,
+// x at [x + 1]) are the vertical [1 2 1] smoothing and [-1 0 1] difference of the three rows.
+SWARMTRACK_CLONES
+void edge_row(const std::uint8_t* g0, const std::uint8_t* g1, const std::uint8_t* g2, int w, std::int32_t limit,
+              const std::uint8_t* keep, std::int16_t* s, std::int16_t* d, std::uint16_t* e) {
+  for (int x = 0; x < w; ++x) {
+    s[x + 1] = static_cast<std::int16_t>(g0[x] + 2 * g1[x] + g2[x]);
+    d[x + 1] = static_cast<std::int16_t>(g2[x] - g0[x]);
+  }
+  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
+  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  // |gx|, |gy| <= 1020: the squares sum to below 2^21.
+  if (keep) {
+    for (int x = 0; x < w; ++x) {
+      const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];
+      e[x] = (gx * gx + gy * gy > limit) & (keep[x] != 0) ? 0xFFFF : 0;
+    }
+  } else {
+    for (int x = 0; x < w; ++x) {
+      const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];
+      e[x] = gx * gx + gy * gy > limit ? 0xFFFF : 0;
+    }
+  }
+}
+
+// h[x] = sum_j k[j] e[x + j] (e padded by r on each side): at most the kernel's sum 2^14, so 16 bits.
+SWARMTRACK_CLONES
+void hblur_row(const std::uint16_t* e, int w, const std::uint16_t* k, int ksize, std::uint16_t* h) {
+  for (int x = 0; x < w; ++x) h[x] = k[0] & e[x];
+  for (int j = 1; j < ksize; ++j) {
+    const std::uint16_t kj = k[j];
+    const std::uint16_t* src = e + j;
+    for (int x = 0; x < w; ++x) h[x] = static_cast<std::uint16_t>(h[x] + (kj & src[x]));
+  }
+}
+
+// out[x] = min(255, floor((255 a + line / 2) / line)) with a = sum_j k[j] rows[j][x] (< 2^28) and
+// line = 2^14 kc. Nested floor division: floor(n / (2^14 kc)) = floor(floor(n / 2^14) / kc), and the
+// inner quotient m is computed without overflowing 32 bits by splitting a at bit 14. m < 2^23 is exact in
+// float, and a non-integer m / kc is at least 1 / kc >= 2^-14 below the next integer while the float
+// quotient (at most 256) is off by at most 2^-16: truncating it gives the exact floor.
+SWARMTRACK_CLONES
+void vblur_row(const std::uint16_t* const* rows, const std::int32_t* k, int ksize, int w, std::int32_t kc,
+               std::int32_t* acc, std::uint8_t* out) {
+  for (int x = 0; x < w; ++x) acc[x] = k[0] * rows[0][x];
+  for (int j = 1; j < ksize; ++j) {
+    const std::int32_t kj = k[j];
+    const std::uint16_t* src = rows[j];
+    for (int x = 0; x < w; ++x) acc[x] += kj * src[x];
+  }
+  const std::int32_t line = kc << 14, half = kc << 13;
+  const float divisor = static_cast<float>(kc);
+  for (int x = 0; x < w; ++x) {
+    const std::int32_t a = acc[x] < line ? acc[x] : line;
+    const std::int32_t m = 255 * (a >> 14) + ((255 * (a & 0x3FFF) + half) >> 14);
+    out[x] = static_cast<std::uint8_t>(static_cast<std::int32_t>(static_cast<float>(m) / divisor));
+  }
+}
+
+void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std::int32_t limit,
+                            const std::vector<std::int32_t>& k, const std::uint8_t* keep, std::uint8_t* out) {
+  const int ksize = static_cast<int>(k.size()), r = ksize / 2, w = width, h = height;
+  const int slots = std::min(ksize, h);  // every source row a window [y - r, y + r] (reflected) needs
+  std::vector<std::uint16_t> k16(k.begin(), k.end()), e(static_cast<std::size_t>(w) + 2 * r),
+      ring(static_cast<std::size_t>(slots) * w);
+  std::vector<std::int16_t> s(w + 2), d(w + 2);
+  std::vector<std::int32_t> acc(w);
+  std::vector<const std::uint16_t*> rows(ksize);
+  std::vector<int> pad(2 * r);  // reflect-101 sources of the r entries left and right of a row
+  for (int i = 0; i < r; ++i) pad[i] = reflect101(-1 - i, w), pad[r + i] = reflect101(w + i, w);
+  auto source_row = [&](int y) {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    edge_row(grey + static_cast<std::size_t>(reflect101(y - 1, h)) * w, grey + row,
+             grey + static_cast<std::size_t>(reflect101(y + 1, h)) * w, w, limit, keep ? keep + row : nullptr,
+             s.data(), d.data(), e.data() + r);
+    for (int i = 0; i < r; ++i) e[r - 1 - i] = e[r + pad[i]], e[r + w + i] = e[r + pad[r + i]];
+    hblur_row(e.data(), w, k16.data(), ksize, ring.data() + static_cast<std::size_t>(y % slots) * w);
+  };
+  int next = 0;  // the ring holds source rows [next - slots, next)
+  for (int y = 0; y < h; ++y) {
+    for (; next <= std::min(h - 1, y + r); ++next) source_row(next);
+    for (int j = 0; j < ksize; ++j)
+      rows[j] = ring.data() + static_cast<std::size_t>(reflect101(y - r + j, h) % slots) * w;
+    vblur_row(rows.data(), k.data(), ksize, w, k[r], acc.data(), out + static_cast<std::size_t>(y) * w);
+  }
+}
+
+}  // namespace
+
+void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
+                       const std::uint8_t* silhouette, std::uint8_t* out) {
+  const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
+  // The fast path's 16/32-bit bounds need non-negative weights (then each is at most 2^14) and a positive
+  // centre; only absurd ksize / sigma combinations (thousands of taps) break that.
+  if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0) {
+    edge_distance_map_general(grey, width, height, o, silhouette, out);
+    return;
+  }
+  // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2, in exact integers.
+  const double t2 = 16.0 * o.edge_threshold * o.edge_threshold;
+  const std::int32_t limit = t2 >= 2147483647.0 ? 2147483647 : static_cast<std::int32_t>(std::floor(t2));
+  cv::Mat near;
+  if (o.mask_edges_with_silhouette && silhouette) {
+    const cv::Mat s(height, width, CV_8UC1, const_cast<std::uint8_t*>(silhouette));
+    const int r = o.mask_dilation_px;
+    cv::dilate(s, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+  }
+  edge_distance_map_fast(grey, width, height, limit, k, near.empty() ? nullptr : near.ptr<std::uint8_t>(0), out);
 }
 
 BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const FeatureOptions& o, ThreadPool& pool) {
@@ -233,28 +376,132 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
       }
       tau_[j * P + p] = static_cast<float>(2 * t);
     }
+  if (C == 1) grey_intervals(pool);
 }
+
+namespace {
+
+// claim[x] = whether a component (mean, inv_var, tau) claims grey value x: the very float expression of
+// classify_float (0 + (d * d) * inv_var <= tau, never contracted), at all 256 values.
+SWARMTRACK_CLONES
+void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim) {
+  for (int x = 0; x < 256; ++x) {
+    const float d = static_cast<float>(x) - mean;
+    float d2 = 0;
+    d2 += d * d * inv_var;
+    claim[x] = d2 <= tau;
+  }
+}
+
+}  // namespace
+
+void BackgroundModel::grey_intervals(ThreadPool& pool) {
+  // For one channel, fl(fl(x - mean)^2 * inv_var) is monotone in |x - mean| (rounding is monotone), so
+  // each component claims an interval of grey values and a pixel's background values are a union of at
+  // most K intervals. Merged and stored as bytes, classifying is a few byte compares per pixel instead of
+  // K float tests on 12 bytes each. The claim sets are evaluated exactly, so this is bit-identical; a set
+  // that is not an interval (impossible, but checked) keeps the float test.
+  const int K = components_;
+  const std::size_t P = static_cast<std::size_t>(width_) * height_;
+  std::vector<std::uint8_t> lo(K * P), hi(K * P), count(P);
+  std::vector<char> ok(P, 1);
+  pool.run(P, [&](std::size_t begin, std::size_t end, int) {
+    std::uint8_t claim[256];
+    std::vector<std::pair<int, int>> iv;
+    for (std::size_t p = begin; p < end; ++p) {
+      iv.clear();
+      for (int j = 0; j < K; ++j) {
+        claimed_values(mean_[j * P + p], inv_var_[j * P + p], tau_[j * P + p], claim);
+        int first = 0, last = 255;
+        while (first < 256 && !claim[first]) ++first;
+        if (first == 256) continue;
+        while (!claim[last]) --last;
+        for (int x = first; x <= last; ++x) ok[p] &= claim[x];
+        iv.emplace_back(first, last);
+      }
+      std::sort(iv.begin(), iv.end());
+      int n = 0;  // merge overlapping and adjacent intervals in place
+      for (const auto& v : iv) {
+        if (n > 0 && v.first <= iv[n - 1].second + 1) iv[n - 1].second = std::max(iv[n - 1].second, v.second);
+        else iv[n++] = v;
+      }
+      count[p] = static_cast<std::uint8_t>(n);
+      for (int i = 0; i < n; ++i) lo[i * P + p] = static_cast<std::uint8_t>(iv[i].first), hi[i * P + p] = static_cast<std::uint8_t>(iv[i].second);
+    }
+  }, 256);
+  if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return;
+  const int n = std::max(1, static_cast<int>(*std::max_element(count.begin(), count.end())));
+  // Planar [interval][lo, hi][pixel]; a pixel with fewer intervals gets empty ones, [255, 0].
+  interval_.resize(2 * n * P);
+  for (int i = 0; i < n; ++i)
+    for (std::size_t p = 0; p < P; ++p) {
+      const bool has = i < count[p];
+      interval_[(2 * i) * P + p] = has ? lo[i * P + p] : 255;
+      interval_[(2 * i + 1) * P + p] = has ? hi[i * P + p] : 0;
+    }
+  intervals_ = n;
+}
+
+namespace {
+
+// Foreground unless some interval [lo, hi] of the pixel holds its grey value; iv: [interval][lo, hi][pixel].
+SWARMTRACK_CLONES
+void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out) {
+  constexpr std::size_t kBlock = 4096;  // out stays in L1 across the intervals
+  for (std::size_t b = 0; b < P; b += kBlock) {
+    const std::size_t e = std::min(P, b + kBlock);
+    for (int i = 0; i < n; ++i) {
+      const std::uint8_t* lo = iv + (2 * i) * P;
+      const std::uint8_t* hi = lo + P;
+      if (i == 0)
+        for (std::size_t p = b; p < e; ++p) out[p] = (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
+      else
+        for (std::size_t p = b; p < e; ++p) out[p] &= (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
+    }
+  }
+}
+
+// The float test, vectorised over blocks of pixels: per pixel and component the same expression in the
+// same order as ever (d2 = ((0 + d0 d0 iv0) + d1 d1 iv1) + ..., never contracted). The first claiming
+// component used to stop the search; an OR over all components gives the same answer.
+SWARMTRACK_CLONES
+void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean, const float* inv_var,
+                    const float* tau, std::uint8_t* out) {
+  constexpr std::size_t kBlock = 256;
+  float x[3][kBlock], d2[kBlock];
+  std::uint8_t bg[kBlock];
+  for (std::size_t b = 0; b < P; b += kBlock) {
+    const std::size_t n = std::min(kBlock, P - b);
+    for (int c = 0; c < C; ++c)
+      for (std::size_t i = 0; i < n; ++i) x[c][i] = data[(b + i) * C + c];
+    for (std::size_t i = 0; i < n; ++i) bg[i] = 0;
+    for (int j = 0; j < K; ++j) {
+      for (std::size_t i = 0; i < n; ++i) d2[i] = 0;
+      for (int c = 0; c < C; ++c) {
+        const float* m = mean + (j * C + c) * P + b;
+        const float* v = inv_var + (j * C + c) * P + b;
+        for (std::size_t i = 0; i < n; ++i) {
+          const float d = x[c][i] - m[i];
+          d2[i] += d * d * v[i];
+        }
+      }
+      const float* t = tau + j * P + b;
+      for (std::size_t i = 0; i < n; ++i) bg[i] |= d2[i] <= t[i];
+    }
+    for (std::size_t i = 0; i < n; ++i) out[b + i] = bg[i] ? 0 : 255;
+  }
+}
+
+}  // namespace
 
 void BackgroundModel::classify(const ImageView& image, std::uint8_t* out) const {
   require(image.width == width_ && image.height == height_ && image.channels == channels_,
           "background model: image size or channels differ from the background frames");
   const std::size_t P = static_cast<std::size_t>(width_) * height_;
-  const int C = channels_, K = components_;
-  for (std::size_t p = 0; p < P; ++p) {
-    std::uint8_t fg = 255;
-    for (int j = 0; j < K; ++j) {  // heaviest first: most pixels are claimed by the first component
-      float d2 = 0;
-      for (int c = 0; c < C; ++c) {
-        const float d = image.data[p * C + c] - mean_[(j * C + c) * P + p];
-        d2 += d * d * inv_var_[(j * C + c) * P + p];
-      }
-      if (d2 <= tau_[j * P + p]) {
-        fg = 0;
-        break;
-      }
-    }
-    out[p] = fg;
-  }
+  if (intervals_ > 0)
+    classify_grey(image.data, interval_.data(), intervals_, P, out);
+  else
+    classify_float(image.data, channels_, components_, P, mean_.data(), inv_var_.data(), tau_.data(), out);
 }
 
 FeatureExtractor::FeatureExtractor(int cameras, const FeatureOptions& options, int threads)
@@ -303,17 +550,16 @@ Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
       m.width = im.width, m.height = im.height;
       m.silhouette.resize(P);
       m.edge.resize(P);
-      if (masks[c]) {
-        for (std::size_t p = 0; p < P; ++p) m.silhouette[p] = masks[c][p] ? 255 : 0;
-      } else {
+      if (masks[c])
+        mask_to_silhouette(masks[c], P, m.silhouette.data());
+      else
         background_[c]->classify(im, m.silhouette.data());
-      }
-      std::vector<std::uint8_t> grey;  // a grey image is used as it is
+      std::unique_ptr<std::uint8_t[]> grey;  // a grey image is used as it is
       if (im.channels == 3) {
-        grey.resize(P);
-        rgb_to_grey(im, grey.data());
+        grey.reset(new std::uint8_t[P]);
+        rgb_to_grey(im, grey.get());
       }
-      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
+      edge_distance_map(im.channels == 3 ? grey.get() : im.data, im.width, im.height, options_, m.silhouette.data(),
                         m.edge.data());
     }
   }, 1);

@@ -67,9 +67,15 @@ class BackgroundModel {
   const std::vector<float>& weights() const { return weight_; }
 
  private:
+  void grey_intervals(ThreadPool& pool);
+
   int width_, height_, channels_, components_;
   std::vector<float> mean_, std_, weight_;
   std::vector<float> inv_var_, tau_;  // d^2 <= tau[k][pixel] means component k claims the pixel
+  // Grey images: the values each pixel's components claim, as intervals_ merged intervals of bytes,
+  // planar [interval][lo, hi][pixel] (intervals_ == 0: classify with the float test).
+  int intervals_ = 0;
+  std::vector<std::uint8_t> interval_;
 };
 
 class FeatureExtractor {
