@@ -27,7 +27,8 @@ file(GLOB_RECURSE SWARMTRACK_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOUR
 add_library(swarmtrack_core STATIC ${SWARMTRACK_CORE_SOURCES})
 target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
-target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra)
+# No errno from the maths library: lets sqrt vectorise (nothing reads errno).
+target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra -fno-math-errno)
 # x86-64-v2 (SSE4.2, every x86-64 CPU since about 2009) gives floor/ceil/round as single instructions;
 # hot loops add AVX2/AVX-512 variants chosen at run time (swarmtrack/simd.hpp); -march=native is an
 # option for a build that stays on its machine. Never FMA contraction, so results are the same on every

@@ -5,12 +5,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "swarmtrack/limb_geometry.hpp"
+#include "swarmtrack/sample_sums.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
 namespace {
 
-using Eigen::Vector3d;
 
 // (1 - v / 255)^2 = (255 - v)^2 / 65025: summed as exact integers (any order gives the same sum),
 // divided once per camera.
@@ -23,14 +24,6 @@ struct SquaredMissTable {
 const SquaredMissTable kMiss;
 constexpr std::uint32_t kMissOutside = 255 * 255;  // p = 0
 constexpr double kMissScale = 255.0 * 255.0;
-
-// One limb as seen by one camera: contour end points in pixels, axis depths, visibility.
-struct LimbView {
-  double a0u, a0v, a1u, a1v;  // bottom end (z = 0): the two contour points
-  double b0u, b0v, b1u, b1v;  // top end (z = cone length)
-  double depth_a, depth_b, mean_depth;
-  bool ok;
-};
 
 struct NoSink {
   static constexpr bool kRecords = false;
@@ -59,15 +52,6 @@ struct RecordingSink {
   }
 };
 
-// Pixel of a point in camera coordinates, false when behind the camera or where the lens model folds back.
-inline bool project_camera_point(const Camera& cam, double max_r2, const Vector3d& c, double& u, double& v) {
-  if (!(c.z() >= Camera::kMinDepth)) return false;
-  const double x = c.x() / c.z(), y = c.y() / c.z();
-  if (x * x + y * y > max_r2) return false;
-  cam.distort_and_map(x, y, u, v);
-  return true;
-}
-
 // Sample positions along a segment in 16.16 fixed point: F_k = F_0 + k dF, pixel = F_k >> 16 (the nearest
 // pixel: F = floor((u + 0.5) 2^16)). Exact integer steps make every position reproducible (the NumPy
 // reference does the same arithmetic) and cost two integer adds per sample.
@@ -88,17 +72,10 @@ inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, std::int64_t
     return kMissOutside;
   return kMiss.value[map[(V >> 16) * w + (U >> 16)]];
 }
-// Sum of (255 - v)^2 over n samples; `checked` tests every sample against the image.
-inline std::uint64_t sum_line(const std::uint8_t* map, int w, int h, const FixedLine& f, int n, bool checked) {
+// Sum of (255 - v)^2 over n samples of a line that may leave the image.
+inline std::uint64_t sum_line_checked(const std::uint8_t* map, int w, int h, const FixedLine& f, int n) {
   std::uint64_t sum = 0;
   std::int64_t U = f.u0, V = f.v0;
-  if (!checked) {  // inside the image (widths below 2^15): 32-bit positions suffice
-    std::int32_t u = static_cast<std::int32_t>(U), v = static_cast<std::int32_t>(V);
-    const std::int32_t du = static_cast<std::int32_t>(f.du), dv = static_cast<std::int32_t>(f.dv);
-    std::uint32_t part = 0;  // at most 65025 * n, n capped far below 2^16
-    for (int k = 0; k < n; ++k, u += du, v += dv) part += kMiss.value[map[(v >> 16) * w + (u >> 16)]];
-    return part;
-  }
   for (int k = 0; k < n; ++k, U += f.du, V += f.dv) sum += miss_at(map, w, h, U, V);
   return sum;
 }
@@ -150,7 +127,7 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
     : model_(model), cameras_(cameras), options_(options) {
   options.validate();
   if (cameras.empty()) throw std::invalid_argument("likelihood: need at least one camera");
-  for (const Camera& c : cameras_) max_r2_.push_back(monotonic_distortion_r2(c));
+  for (const Camera& c : cameras_) projectors_.emplace_back(model_, c, monotonic_distortion_r2(c));
   pool_ = std::make_unique<ThreadPool>(options.threads);
 }
 
@@ -187,43 +164,14 @@ void Likelihood::require_observation() const {
 
 template <typename Sink>
 double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
-  const BodyShape& shape = model_.shape();
   const bool occlusion = options_.self_occlusion;
   double total = 0;
   for (int c = 0; c < cameras(); ++c) {
-    const Camera& cam = cameras_[c];
-    const Eigen::Matrix3d& Rc = cam.params().R;
-    const Vector3d& Tc = cam.params().T;
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
     const int cap = caps_[c];
     LimbView views[kLimbs];
-    for (int l = 0; l < kLimbs; ++l) {
-      // The limb frame in camera coordinates: the camera sits at the origin, so a point is its own ray.
-      const Eigen::Matrix3d R = Rc * ws.limb[l].R;
-      const Vector3d t = Rc * ws.limb[l].t + Tc;
-      const LimbShape& s = shape.limbs[l];
-      LimbView& lv = views[l];
-      const double z[2] = {0.0, model_.cone_length(l)}, r[2] = {s.bottom_radius, s.top_radius};
-      double* out[2][4] = {{&lv.a0u, &lv.a0v, &lv.a1u, &lv.a1v}, {&lv.b0u, &lv.b0v, &lv.b1u, &lv.b1v}};
-      double depth[2];
-      bool ok = true;
-      for (int e = 0; e < 2; ++e) {
-        const Vector3d centre = t + z[e] * R.col(2);
-        // Tangency of the viewing ray on the end ellipse (a cos t, b sin t): (cos t, sin t) ~ (dy a, -dx b).
-        const double a = r[e] * s.x_scale, b = r[e] * s.y_scale;
-        const double dx = R.col(0).dot(centre), dy = R.col(1).dot(centre);
-        double ct = dy * a, st = -dx * b;
-        const double norm = std::sqrt(ct * ct + st * st);
-        if (norm > 0) ct /= norm, st /= norm; else ct = 1, st = 0;
-        const Vector3d offset = (a * ct) * R.col(0) + (b * st) * R.col(1);
-        ok &= project_camera_point(cam, max_r2_[c], centre + offset, *out[e][0], *out[e][1]);
-        ok &= project_camera_point(cam, max_r2_[c], centre - offset, *out[e][2], *out[e][3]);
-        depth[e] = centre.z();
-      }
-      lv.ok = ok;
-      lv.depth_a = depth[0], lv.depth_b = depth[1], lv.mean_depth = 0.5 * (depth[0] + depth[1]);
-    }
+    projectors_[c].project(ws, views);
 
     auto hidden = [&](int l, double u, double v, double depth) {
       for (int m = 0; m < kLimbs; ++m)
@@ -242,13 +190,20 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     };
     std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
+    SampleSums edge_batch(edge_map, W), sil_batch(sil_map, W);  // lines inside the image, summed in batches
     // Adds the n samples of line f of limb l (edge line or silhouette column, both running from the limb's
     // bottom end to its top end) to sum and count; only self-occlusion and recording need each position.
     auto add_line = [&](bool edge, int l, const FixedLine& f, int n, bool checked, std::uint64_t& sum, long& count) {
       const std::uint8_t* map = edge ? edge_map : sil_map;
       if (!occlusion && !Sink::kRecords) {
-        sum += sum_line(map, W, H, f, n, checked);
         count += n;
+        if (checked) {
+          sum += sum_line_checked(map, W, H, f, n);
+        } else {  // inside the image (widths below 2^15): 32-bit positions suffice
+          (edge ? edge_batch : sil_batch)
+              .add_line(static_cast<std::int32_t>(f.u0), static_cast<std::int32_t>(f.v0),
+                        static_cast<std::int32_t>(f.du), static_cast<std::int32_t>(f.dv), n);
+        }
         return;
       }
       const LimbView& lv = views[l];
@@ -296,6 +251,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         }
       }
     }
+    edge_sum += edge_batch.total(), sil_sum += sil_batch.total();
     const double we = options_.use_edges && edge_n ? static_cast<double>(edge_sum) / (kMissScale * edge_n) : 0.0;
     const double wsil = options_.use_silhouettes && sil_n ? static_cast<double>(sil_sum) / (kMissScale * sil_n) : 0.0;
     sink.camera(c, we, wsil, static_cast<double>(edge_n), static_cast<double>(sil_n));

@@ -22,6 +22,7 @@
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
+#include "swarmtrack/limb_geometry.hpp"
 
 namespace swarmtrack {
 
@@ -77,7 +78,7 @@ class Likelihood {
 
   BodyModel model_;
   std::vector<Camera> cameras_;
-  std::vector<double> max_r2_;
+  std::vector<LimbProjector> projectors_;  // per camera
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
   std::vector<int> caps_;  // per camera: the most samples on one line
