@@ -43,6 +43,27 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
+# The likelihood's vectorised kernels (cpp/kernels), compiled once per x86-64 level and chosen at run
+# time (outline_dispatch.cpp); -fno-trapping-math lets the compiler turn their selects into vector
+# blends and changes no result.
+set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
+if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  foreach(level v2 v3 v4)
+    add_library(swarmtrack_kernels_${level} OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/outline_kernels.cpp)
+    target_include_directories(swarmtrack_kernels_${level} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+    target_compile_options(swarmtrack_kernels_${level} PRIVATE ${SWARMTRACK_KERNEL_FLAGS} -march=x86-64-${level})
+    target_compile_definitions(swarmtrack_kernels_${level} PRIVATE SWARMTRACK_ISA=isa_${level})
+    target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_${level}>)
+  endforeach()
+  target_compile_definitions(swarmtrack_core PRIVATE SWARMTRACK_OUTLINE_PER_LEVEL)
+else()
+  add_library(swarmtrack_kernels_portable OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/outline_kernels.cpp)
+  target_include_directories(swarmtrack_kernels_portable PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+  target_compile_options(swarmtrack_kernels_portable PRIVATE ${SWARMTRACK_KERNEL_FLAGS})
+  target_compile_definitions(swarmtrack_kernels_portable PRIVATE SWARMTRACK_ISA=isa_portable)
+  target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_portable>)
+endif()
+
 if(SWARMTRACK_PYTHON)
   find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
   find_package(pybind11 CONFIG REQUIRED)

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "swarmtrack/limb_geometry.hpp"
+#include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_sums.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
@@ -59,13 +59,6 @@ constexpr double kFixedOne = 65536.0;
 struct FixedLine {
   std::int64_t u0, v0, du, dv;
 };
-inline FixedLine fixed_line(double u, double v, double su, double sv) {
-  // First sample at the centre of the first step: (u, v) + (su, sv) / 2.
-  return {static_cast<std::int64_t>(std::floor((u + 0.5 * su + 0.5) * kFixedOne)),
-          static_cast<std::int64_t>(std::floor((v + 0.5 * sv + 0.5) * kFixedOne)),
-          static_cast<std::int64_t>(std::floor(su * kFixedOne + 0.5)),
-          static_cast<std::int64_t>(std::floor(sv * kFixedOne + 0.5))};
-}
 // (255 - v)^2 at a fixed-point position; outside the image counts as v = 0.
 inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, std::int64_t U, std::int64_t V) {
   if (U < 0 || V < 0 || U >= (static_cast<std::int64_t>(w) << 16) || V >= (static_cast<std::int64_t>(h) << 16))
@@ -82,6 +75,35 @@ inline std::uint64_t sum_line_checked(const std::uint8_t* map, int w, int h, con
 inline double fixed_u(const FixedLine& f, int k) { return (f.u0 + k * f.du) / kFixedOne - 0.5; }
 inline double fixed_v(const FixedLine& f, int k) { return (f.v0 + k * f.dv) / kFixedOne - 0.5; }
 
+// One limb's outline as a quadrilateral, for the self-occlusion test.
+struct LimbView {
+  double a0u, a0v, a1u, a1v;  // bottom end (z = 0): the two contour points
+  double b0u, b0v, b1u, b1v;  // top end (z = cone length)
+  double mean_depth;
+  bool ok;
+};
+
+LimbView limb_view(const outline::Lanes& L, int l) {
+  return {L.u[0][0][l], L.v[0][0][l], L.u[0][1][l], L.v[0][1][l], L.u[1][0][l], L.v[1][0][l], L.u[1][1][l],
+          L.v[1][1][l], 0.5 * (L.depth[0][l] + L.depth[1][l]), L.ok[l] != 0.0};
+}
+
+// The kernels' input: each limb's frame in camera coordinates (camera_from_limb = R_cam world_from_limb);
+// the padding lanes are zero (their results are ignored).
+void limb_lanes(const CameraParameters& cam, const Workspace& ws, outline::Lanes& L) {
+  for (int l = 0; l < outline::kLanes; ++l) {
+    const bool real = l < kLimbs;
+    const RigidFrame& f = ws.limb[real ? l : 0];
+    for (int r = 0; r < 3; ++r) {
+      const double r0 = cam.R(r, 0), r1 = cam.R(r, 1), r2 = cam.R(r, 2);
+      L.X[r][l] = real ? r0 * f.R(0, 0) + r1 * f.R(1, 0) + r2 * f.R(2, 0) : 0.0;
+      L.Y[r][l] = real ? r0 * f.R(0, 1) + r1 * f.R(1, 1) + r2 * f.R(2, 1) : 0.0;
+      L.Z[r][l] = real ? r0 * f.R(0, 2) + r1 * f.R(1, 2) + r2 * f.R(2, 2) : 0.0;
+      L.t[r][l] = real ? r0 * f.t[0] + r1 * f.t[1] + r2 * f.t[2] + cam.T[r] : 0.0;
+    }
+  }
+}
+
 inline bool inside_quad(const LimbView& q, double u, double v) {
   // Vertices in loop order A0, B0, B1, A1; inside when all edge cross products share a sign.
   const double xs[4] = {q.a0u, q.b0u, q.b1u, q.a1u}, ys[4] = {q.a0v, q.b0v, q.b1v, q.a1v};
@@ -92,11 +114,6 @@ inline bool inside_quad(const LimbView& q, double u, double v) {
     pos += cross > 0, neg += cross < 0;
   }
   return pos == 4 || neg == 4;
-}
-
-int capped_count(double length, double step, int cap) {
-  const double n = std::ceil(length / step);
-  return n < 1 ? 1 : (n > cap ? cap : static_cast<int>(n));
 }
 
 }  // namespace
@@ -127,7 +144,21 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
     : model_(model), cameras_(cameras), options_(options) {
   options.validate();
   if (cameras.empty()) throw std::invalid_argument("likelihood: need at least one camera");
-  for (const Camera& c : cameras_) projectors_.emplace_back(model_, c, monotonic_distortion_r2(c));
+  for (const Camera& cam : cameras_) {
+    const CameraParameters& p = cam.params();
+    outline::Params o{};
+    o.fx = p.fx, o.fy = p.fy, o.cx = p.cx, o.cy = p.cy, o.alpha = p.alpha;
+    o.k1 = p.dist[0], o.k2 = p.dist[1], o.p1 = p.dist[2], o.p2 = p.dist[3], o.k3 = p.dist[4];
+    o.max_r2 = monotonic_distortion_r2(cam);
+    o.edge_step = options_.edge_step_px, o.grid_step = options_.silhouette_grid_px;
+    for (int l = 0; l < kLimbs; ++l) {
+      const LimbShape& s = model_.shape().limbs[l];
+      o.length[l] = model_.cone_length(l);
+      o.a0[l] = s.bottom_radius * s.x_scale, o.b0[l] = s.bottom_radius * s.y_scale;
+      o.a1[l] = s.top_radius * s.x_scale, o.b1[l] = s.top_radius * s.y_scale;
+    }
+    outline_.push_back(o);  // image size and sample cap come with the observation
+  }
   pool_ = std::make_unique<ThreadPool>(options.threads);
 }
 
@@ -152,10 +183,13 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
                                   std::to_string(p.width) + "x" + std::to_string(p.height));
   }
   observation_ = std::move(obs);
-  caps_.clear();
-  for (const FeatureMaps& m : observation_->cameras)
-    caps_.push_back(static_cast<int>(std::ceil(2 * std::sqrt(double(m.width) * m.width + double(m.height) * m.height) /
-                                               std::min(options_.edge_step_px, options_.silhouette_grid_px))));
+  for (int c = 0; c < cameras(); ++c) {
+    const FeatureMaps& m = observation_->cameras[c];
+    outline::Params& o = outline_[c];
+    o.width = m.width, o.height = m.height;
+    o.cap = std::ceil(2 * std::sqrt(double(m.width) * m.width + double(m.height) * m.height) /
+                      std::min(options_.edge_step_px, options_.silhouette_grid_px));
+  }
 }
 
 void Likelihood::require_observation() const {
@@ -165,14 +199,21 @@ void Likelihood::require_observation() const {
 template <typename Sink>
 double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   const bool occlusion = options_.self_occlusion;
+  // Columns of the silhouette grids, per thread (their number varies with the pose).
+  thread_local std::vector<std::int32_t> column_limb, column_j;
+  thread_local std::vector<double> column_fixed;
   double total = 0;
   for (int c = 0; c < cameras(); ++c) {
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
-    const int cap = caps_[c];
-    LimbView views[kLimbs];
-    projectors_[c].project(ws, views);
+    const outline::Params& params = outline_[c];
+    outline::Lanes L;
+    limb_lanes(cameras_[c].params(), ws, L);
+    outline::outline(params, L);
 
+    LimbView views[kLimbs];  // only self-occlusion needs the outlines as quadrilaterals
+    if (occlusion)
+      for (int l = 0; l < kLimbs; ++l) views[l] = limb_view(L, l);
     auto hidden = [&](int l, double u, double v, double depth) {
       for (int m = 0; m < kLimbs; ++m)
         if (m != l && !model_.adjacent(l, m) && views[m].ok && views[m].mean_depth < depth &&
@@ -182,12 +223,6 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     };
     const std::uint8_t* edge_map = maps.edge.data();
     const std::uint8_t* sil_map = maps.silhouette.data();
-    // A segment whose two ends are inside the image (with a margin for the fixed-point steps) needs no
-    // per-sample bounds check.
-    auto in_image = [&](double u, double v) {
-      constexpr double margin = 0.01;
-      return u >= -0.5 + margin && v >= -0.5 + margin && u < W - 0.5 - margin && v < H - 0.5 - margin;
-    };
     std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
     SampleSums edge_batch(edge_map, W), sil_batch(sil_map, W);  // lines inside the image, summed in batches
@@ -206,49 +241,42 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         }
         return;
       }
-      const LimbView& lv = views[l];
+      const double depth_a = L.depth[0][l], depth_b = L.depth[1][l];
       for (int k = 0; k < n; ++k) {
         const double u = fixed_u(f, k), v = fixed_v(f, k);
-        const bool skip = occlusion && hidden(l, u, v, lv.depth_a + (k + 0.5) / n * (lv.depth_b - lv.depth_a));
+        const bool skip = occlusion && hidden(l, u, v, depth_a + (k + 0.5) / n * (depth_b - depth_a));
         if (Sink::kRecords) edge ? sink.edge(c, l, u, v, !skip) : sink.silhouette(c, l, u, v, !skip);
         if (skip) continue;
         sum += miss_at(map, W, H, f.u0 + k * f.du, f.v0 + k * f.dv);
         ++count;
       }
     };
+    column_limb.clear(), column_j.clear();
     for (int l = 0; l < kLimbs; ++l) {
-      const LimbView& lv = views[l];
-      if (!lv.ok) {  // behind the camera or outside the lens model: counts as outside
+      if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
         edge_sum += 2 * kMissOutside, edge_n += 2, sil_sum += kMissOutside, sil_n += 1;
         continue;
       }
-      const bool a0_in = in_image(lv.a0u, lv.a0v), a1_in = in_image(lv.a1u, lv.a1v);
-      const bool b0_in = in_image(lv.b0u, lv.b0v), b1_in = in_image(lv.b1u, lv.b1v);
-      if (options_.use_edges) {
-        const double lines[2][4] = {{lv.a0u, lv.a0v, lv.b0u, lv.b0v}, {lv.a1u, lv.a1v, lv.b1u, lv.b1v}};
-        const bool checked[2] = {!(a0_in && b0_in), !(a1_in && b1_in)};
+      if (options_.use_edges)
         for (int side = 0; side < 2; ++side) {
-          const double* ln = lines[side];
-          const double du = ln[2] - ln[0], dv = ln[3] - ln[1];
-          const int n = capped_count(std::sqrt(du * du + dv * dv), options_.edge_step_px, cap);
-          add_line(true, l, fixed_line(ln[0], ln[1], du / n, dv / n), n, checked[side], edge_sum, edge_n);
+          const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
+                            static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
+          add_line(true, l, f, static_cast<int>(L.edge_n[side][l]), L.edge_inside[side][l] == 0.0, edge_sum, edge_n);
         }
-      }
-      if (options_.use_silhouettes) {
-        const double mu = 0.5 * (lv.b0u + lv.b1u - lv.a0u - lv.a1u), mv = 0.5 * (lv.b0v + lv.b1v - lv.a0v - lv.a1v);
-        const double wa = std::sqrt((lv.a0u - lv.a1u) * (lv.a0u - lv.a1u) + (lv.a0v - lv.a1v) * (lv.a0v - lv.a1v));
-        const double wb = std::sqrt((lv.b0u - lv.b1u) * (lv.b0u - lv.b1u) + (lv.b0v - lv.b1v) * (lv.b0v - lv.b1v));
-        const int na = capped_count(std::sqrt(mu * mu + mv * mv), options_.silhouette_grid_px, cap);
-        const int nw = capped_count(0.5 * (wa + wb), options_.silhouette_grid_px, cap);
-        const bool checked = !(a0_in && a1_in && b0_in && b1_in);
-        // The grid's column j runs along the limb at s = (j + 0.5) / nw across it, from the bottom edge
-        // (A0 -> A1) to the top edge (B0 -> B1), with na samples at t = (i + 0.5) / na: long lines, few setups.
-        for (int j = 0; j < nw; ++j) {
-          const double s = (j + 0.5) / nw;
-          const double bu = lv.a0u + s * (lv.a1u - lv.a0u), bv = lv.a0v + s * (lv.a1v - lv.a0v);
-          const double tu = lv.b0u + s * (lv.b1u - lv.b0u), tv = lv.b0v + s * (lv.b1v - lv.b0v);
-          add_line(false, l, fixed_line(bu, bv, (tu - bu) / na, (tv - bv) / na), na, checked, sil_sum, sil_n);
-        }
+      if (options_.use_silhouettes)
+        for (int j = 0, nw = static_cast<int>(L.grid_nw[l]); j < nw; ++j) column_limb.push_back(l), column_j.push_back(j);
+    }
+    if (!column_limb.empty()) {
+      const int count = static_cast<int>(column_limb.size());
+      column_fixed.resize(4 * static_cast<std::size_t>(count));
+      double* fixed = column_fixed.data();
+      outline::columns(L, {count, column_limb.data(), column_j.data(), fixed, fixed + count, fixed + 2 * count,
+                           fixed + 3 * count});
+      for (int k = 0; k < count; ++k) {
+        const int l = column_limb[k];
+        const FixedLine f{static_cast<std::int64_t>(fixed[k]), static_cast<std::int64_t>(fixed[count + k]),
+                          static_cast<std::int64_t>(fixed[2 * count + k]), static_cast<std::int64_t>(fixed[3 * count + k])};
+        add_line(false, l, f, static_cast<int>(L.grid_na[l]), L.grid_inside[l] == 0.0, sil_sum, sil_n);
       }
     }
     edge_sum += edge_batch.total(), sil_sum += sil_batch.total();

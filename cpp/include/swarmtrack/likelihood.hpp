@@ -22,7 +22,7 @@
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
-#include "swarmtrack/limb_geometry.hpp"
+#include "swarmtrack/outline_kernels.hpp"
 
 namespace swarmtrack {
 
@@ -78,10 +78,9 @@ class Likelihood {
 
   BodyModel model_;
   std::vector<Camera> cameras_;
-  std::vector<LimbProjector> projectors_;  // per camera
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
-  std::vector<int> caps_;  // per camera: the most samples on one line
+  std::vector<outline::Params> outline_;  // per camera: projection, limb shapes, sampling
   std::unique_ptr<ThreadPool> pool_;
 };
 

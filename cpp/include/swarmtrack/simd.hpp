@@ -28,6 +28,19 @@ inline bool cpu_has_avx512() {
 #endif
 }
 
+// The x86-64 micro-architecture level of the CPU (1 to 4; 0 on other CPUs), for code compiled per level.
+inline int cpu_x86_level() {
+#if SWARMTRACK_X86_DISPATCH
+  static const int level = __builtin_cpu_supports("x86-64-v4")   ? 4
+                           : __builtin_cpu_supports("x86-64-v3") ? 3
+                           : __builtin_cpu_supports("x86-64-v2") ? 2
+                                                                 : 1;
+  return level;
+#else
+  return 0;
+#endif
+}
+
 inline bool cpu_has_avx2() {
 #if SWARMTRACK_X86_DISPATCH
   static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");

@@ -1,0 +1,65 @@
+// The vectorised part of the likelihood: for every limb of one camera at once, the contour points of its
+// cone, its two edge sample lines and the size of its silhouette grid; then the grid's columns.
+//
+// Data are laid out one lane per limb (structure of arrays) and the loops have no branches, so the
+// compiler vectorises them over limbs. cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level
+// (x86-64-v2, -v3 = AVX2, -v4 = AVX-512) and the best one for the CPU is chosen at run time; every
+// level performs the same IEEE operations in the same order (no FMA contraction), so all give
+// bit-identical results.
+#pragma once
+
+#include <cstdint>
+
+namespace swarmtrack::outline {
+
+constexpr int kLanes = 16;  // limbs rounded up to whole AVX-512 vectors of doubles
+
+struct Params {
+  double fx, fy, cx, cy, alpha, k1, k2, p1, p2, k3;
+  double max_r2;                 // the lens model is trusted for x^2 + y^2 up to this
+  double width, height;          // image size, pixels
+  double edge_step, grid_step;   // sampling density, pixels
+  double cap;                    // most samples on one line
+  // Per limb: cone length along its z, and the semi-axes (x, y) of its bottom and top end ellipses.
+  double length[kLanes], a0[kLanes], b0[kLanes], a1[kLanes], b1[kLanes];
+};
+
+struct Lanes {
+  // In: each limb's axes and origin in camera coordinates (x_cam = X x + Y y + Z z + t).
+  double X[3][kLanes], Y[3][kLanes], Z[3][kLanes], t[3][kLanes];
+  // Out: contour pixels [end: 0 bottom, 1 top][side], axis depths at the ends, usable (1) or not (0).
+  double u[2][2][kLanes], v[2][2][kLanes], depth[2][kLanes], ok[kLanes];
+  // Out: per side, the edge line from the bottom to the top contour point: sample count, 16.16 fixed
+  // start and step (integral doubles), and whether both ends lie inside the image (1) or not (0).
+  double edge_n[2][kLanes], edge_u0[2][kLanes], edge_v0[2][kLanes], edge_du[2][kLanes], edge_dv[2][kLanes];
+  double edge_inside[2][kLanes];
+  // Out: silhouette grid: samples along the limb (na) and columns across it (nw), all corners inside.
+  double grid_na[kLanes], grid_nw[kLanes], grid_inside[kLanes];
+};
+
+// Columns of the silhouette grids: column c is column j[c] of limb limb[c]; out: 16.16 start and step.
+struct Columns {
+  int count = 0;
+  const std::int32_t* limb = nullptr;
+  const std::int32_t* j = nullptr;
+  double *u0 = nullptr, *v0 = nullptr, *du = nullptr, *dv = nullptr;
+};
+
+#define SWARMTRACK_OUTLINE_KERNELS(isa)                           \
+  namespace isa {                                                 \
+  void outline(const Params& p, Lanes& lanes);                    \
+  void columns(const Lanes& lanes, const Columns& columns);       \
+  }
+SWARMTRACK_OUTLINE_KERNELS(isa_v2)
+SWARMTRACK_OUTLINE_KERNELS(isa_v3)
+SWARMTRACK_OUTLINE_KERNELS(isa_v4)
+SWARMTRACK_OUTLINE_KERNELS(isa_portable)
+#undef SWARMTRACK_OUTLINE_KERNELS
+
+// The best variant this build has for the running CPU.
+void outline(const Params& p, Lanes& lanes);
+void columns(const Lanes& lanes, const Columns& columns);
+// Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
+const char* kernel_level();
+
+}  // namespace swarmtrack::outline

@@ -1,0 +1,128 @@
+// Compiled once per instruction-set level with -DSWARMTRACK_ISA=<namespace> (see CMakeLists.txt).
+// Loops over lanes without branches or calls (selects and sqrt only), so each one vectorises whole.
+#include <cmath>
+
+#include "swarmtrack/outline_kernels.hpp"
+
+#ifndef SWARMTRACK_ISA
+#error "compile with -DSWARMTRACK_ISA=isa_<level>"
+#endif
+
+namespace swarmtrack::outline::SWARMTRACK_ISA {
+namespace {
+
+constexpr double kMinDepth = 1.0;  // Camera::kMinDepth: nearer points count as behind the camera
+constexpr double kFixedOne = 65536.0;
+
+// Pixel of camera-frame point (X, Y, Z) under the plumb-bob model; ok becomes 0 when the point is behind
+// the camera or where the lens model folds back.
+inline void project(const Params& p, double X, double Y, double Z, double& u, double& v, double& ok) {
+  const double iz = 1.0 / (Z >= kMinDepth ? Z : 1.0);
+  const double x = X * iz, y = Y * iz;
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
+  const double xd = x * radial + 2 * p.p1 * x * y + p.p2 * (r2 + 2 * x * x);
+  const double yd = y * radial + p.p1 * (r2 + 2 * y * y) + 2 * p.p2 * x * y;
+  u = p.fx * (xd + p.alpha * yd) + p.cx;
+  v = p.fy * yd + p.cy;
+  ok = Z >= kMinDepth ? ok : 0.0;
+  ok = r2 <= p.max_r2 ? ok : 0.0;
+}
+
+// The contour points of lane j's end ellipse at distance s along the axis, semi-axes a and b.
+inline void contour_end(const Params& p, Lanes& L, int j, int e, double s, double a, double b, double& ok) {
+  const double cx = L.t[0][j] + s * L.Z[0][j], cy = L.t[1][j] + s * L.Z[1][j], cz = L.t[2][j] + s * L.Z[2][j];
+  // The viewing ray (from the camera at the origin) is tangent to the ellipse (a cos t, b sin t) where
+  // (cos t, sin t) ~ (dy a, -dx b), dx and dy being the centre's coordinates along the limb's x and y.
+  const double dx = L.X[0][j] * cx + L.X[1][j] * cy + L.X[2][j] * cz;
+  const double dy = L.Y[0][j] * cx + L.Y[1][j] * cy + L.Y[2][j] * cz;
+  const double ct0 = dy * a, st0 = -dx * b;
+  const double n2 = ct0 * ct0 + st0 * st0;
+  const double inv = 1.0 / std::sqrt(n2 > 0 ? n2 : 1.0);
+  const double ct = n2 > 0 ? ct0 * inv : 1.0, st = n2 > 0 ? st0 * inv : 0.0;
+  const double ox = a * ct * L.X[0][j] + b * st * L.Y[0][j];
+  const double oy = a * ct * L.X[1][j] + b * st * L.Y[1][j];
+  const double oz = a * ct * L.X[2][j] + b * st * L.Y[2][j];
+  project(p, cx + ox, cy + oy, cz + oz, L.u[e][0][j], L.v[e][0][j], ok);
+  project(p, cx - ox, cy - oy, cz - oz, L.u[e][1][j], L.v[e][1][j], ok);
+  L.depth[e][j] = cz;
+}
+
+// Samples on a length at one per step: at least one, at most cap.
+inline double capped_count(double length, double step, double cap) {
+  const double n = std::ceil(length / step);
+  return n < 1 ? 1.0 : (n > cap ? cap : n);
+}
+
+// Inside the image with a margin for the fixed-point steps: a line between two such points needs no
+// per-sample bounds check. 1 or 0.
+inline double inside(const Params& p, double u, double v) {
+  constexpr double margin = 0.01;
+  double in = u >= -0.5 + margin ? 1.0 : 0.0;
+  in = v >= -0.5 + margin ? in : 0.0;
+  in = u < p.width - 0.5 - margin ? in : 0.0;
+  return v < p.height - 0.5 - margin ? in : 0.0;
+}
+
+// 16.16 fixed point of the first sample (the centre of the first step) and of the step, as integral
+// doubles: F = floor((x + step / 2 + 1/2) 2^16), dF = floor(step 2^16 + 1/2); pixel = F >> 16.
+inline double fixed_start(double x, double step) { return std::floor((x + 0.5 * step + 0.5) * kFixedOne); }
+inline double fixed_step(double step) { return std::floor(step * kFixedOne + 0.5); }
+
+}  // namespace
+
+void outline(const Params& params, Lanes& L) {
+  const Params p = params;  // a local copy cannot alias the lanes, so its values stay in registers
+  for (int j = 0; j < kLanes; ++j) {
+    double ok = 1.0;
+    contour_end(p, L, j, 0, 0.0, p.a0[j], p.b0[j], ok);
+    contour_end(p, L, j, 1, p.length[j], p.a1[j], p.b1[j], ok);
+    L.ok[j] = ok;
+  }
+  for (int j = 0; j < kLanes; ++j) {
+    for (int side = 0; side < 2; ++side) {  // from the bottom contour point to the top one
+      const double u0 = L.u[0][side][j], v0 = L.v[0][side][j], u1 = L.u[1][side][j], v1 = L.v[1][side][j];
+      const double du = u1 - u0, dv = v1 - v0;
+      const double n = capped_count(std::sqrt(du * du + dv * dv), p.edge_step, p.cap);
+      const double su = du / n, sv = dv / n;
+      L.edge_n[side][j] = n;
+      L.edge_u0[side][j] = fixed_start(u0, su), L.edge_v0[side][j] = fixed_start(v0, sv);
+      L.edge_du[side][j] = fixed_step(su), L.edge_dv[side][j] = fixed_step(sv);
+      L.edge_inside[side][j] = inside(p, u0, v0) * inside(p, u1, v1);
+    }
+  }
+  for (int j = 0; j < kLanes; ++j) {
+    const double a0u = L.u[0][0][j], a0v = L.v[0][0][j], a1u = L.u[0][1][j], a1v = L.v[0][1][j];
+    const double b0u = L.u[1][0][j], b0v = L.v[1][0][j], b1u = L.u[1][1][j], b1v = L.v[1][1][j];
+    const double mu = 0.5 * (b0u + b1u - a0u - a1u), mv = 0.5 * (b0v + b1v - a0v - a1v);
+    const double wa = std::sqrt((a0u - a1u) * (a0u - a1u) + (a0v - a1v) * (a0v - a1v));
+    const double wb = std::sqrt((b0u - b1u) * (b0u - b1u) + (b0v - b1v) * (b0v - b1v));
+    L.grid_na[j] = capped_count(std::sqrt(mu * mu + mv * mv), p.grid_step, p.cap);
+    L.grid_nw[j] = capped_count(0.5 * (wa + wb), p.grid_step, p.cap);
+    L.grid_inside[j] = L.edge_inside[0][j] * L.edge_inside[1][j];
+  }
+}
+
+void columns(const Lanes& L, const Columns& C) {
+  // Column j of a limb runs along it at s = (j + 0.5) / nw across it, from the bottom edge (A0 -> A1)
+  // to the top edge (B0 -> B1), with na samples.
+  const std::int32_t* __restrict limb = C.limb;
+  const std::int32_t* __restrict jj = C.j;
+  double* __restrict u0 = C.u0;
+  double* __restrict v0 = C.v0;
+  double* __restrict du = C.du;
+  double* __restrict dv = C.dv;
+  for (int c = 0; c < C.count; ++c) {
+    const int l = limb[c];
+    const double s = (jj[c] + 0.5) / L.grid_nw[l], na = L.grid_na[l];
+    const double bu = L.u[0][0][l] + s * (L.u[0][1][l] - L.u[0][0][l]);
+    const double bv = L.v[0][0][l] + s * (L.v[0][1][l] - L.v[0][0][l]);
+    const double tu = L.u[1][0][l] + s * (L.u[1][1][l] - L.u[1][0][l]);
+    const double tv = L.v[1][0][l] + s * (L.v[1][1][l] - L.v[1][0][l]);
+    const double su = (tu - bu) / na, sv = (tv - bv) / na;
+    u0[c] = fixed_start(bu, su), v0[c] = fixed_start(bv, sv);
+    du[c] = fixed_step(su), dv[c] = fixed_step(sv);
+  }
+}
+
+}  // namespace swarmtrack::outline::SWARMTRACK_ISA
