@@ -16,8 +16,8 @@ constexpr double kFixedOne = 65536.0;
 
 // Pixel of camera-frame point (X, Y, Z) under the plumb-bob model; ok becomes 0 when the point is behind
 // the camera or where the lens model folds back.
-inline void project(const Params& p, double X, double Y, double Z, double& u, double& v, double& ok) {
-  const double iz = 1.0 / (Z >= kMinDepth ? Z : 1.0);
+// iz: 1 / Z (1 when Z is below kMinDepth).
+inline void project(const Params& p, double X, double Y, double Z, double iz, double& u, double& v, double& ok) {
   const double x = X * iz, y = Y * iz;
   const double r2 = x * x + y * y;
   const double radial = 1 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
@@ -29,28 +29,34 @@ inline void project(const Params& p, double X, double Y, double Z, double& u, do
   ok = r2 <= p.max_r2 ? ok : 0.0;
 }
 
-// The contour points of lane j's end ellipse at distance s along the axis, semi-axes a and b.
-inline void contour_end(const Params& p, Lanes& L, int j, int e, double s, double a, double b, double& ok) {
-  const double cx = L.t[0][j] + s * L.Z[0][j], cy = L.t[1][j] + s * L.Z[1][j], cz = L.t[2][j] + s * L.Z[2][j];
+// The contour points of lane j's end ellipse at distance s along the axis, semi-axes a and b; X, Y, Z, t:
+// the limb's axes and origin in camera coordinates.
+inline void contour_end(const Params& p, const double* X, const double* Y, const double* Z, const double* t, Lanes& L,
+                        int j, int e, double s, double a, double b, double& ok) {
+  const double cx = t[0] + s * Z[0], cy = t[1] + s * Z[1], cz = t[2] + s * Z[2];
   // The viewing ray (from the camera at the origin) is tangent to the ellipse (a cos t, b sin t) where
   // (cos t, sin t) ~ (dy a, -dx b), dx and dy being the centre's coordinates along the limb's x and y.
-  const double dx = L.X[0][j] * cx + L.X[1][j] * cy + L.X[2][j] * cz;
-  const double dy = L.Y[0][j] * cx + L.Y[1][j] * cy + L.Y[2][j] * cz;
+  const double dx = X[0] * cx + X[1] * cy + X[2] * cz;
+  const double dy = Y[0] * cx + Y[1] * cy + Y[2] * cz;
   const double ct0 = dy * a, st0 = -dx * b;
   const double n2 = ct0 * ct0 + st0 * st0;
   const double inv = 1.0 / std::sqrt(n2 > 0 ? n2 : 1.0);
   const double ct = n2 > 0 ? ct0 * inv : 1.0, st = n2 > 0 ? st0 * inv : 0.0;
-  const double ox = a * ct * L.X[0][j] + b * st * L.Y[0][j];
-  const double oy = a * ct * L.X[1][j] + b * st * L.Y[1][j];
-  const double oz = a * ct * L.X[2][j] + b * st * L.Y[2][j];
-  project(p, cx + ox, cy + oy, cz + oz, L.u[e][0][j], L.v[e][0][j], ok);
-  project(p, cx - ox, cy - oy, cz - oz, L.u[e][1][j], L.v[e][1][j], ok);
+  const double ox = a * ct * X[0] + b * st * Y[0];
+  const double oy = a * ct * X[1] + b * st * Y[1];
+  const double oz = a * ct * X[2] + b * st * Y[2];
+  // One division for both points' 1 / Z (the divider is the bottleneck of this loop).
+  const double z0 = cz + oz, z1 = cz - oz;
+  const double s0 = z0 >= kMinDepth ? z0 : 1.0, s1 = z1 >= kMinDepth ? z1 : 1.0;
+  const double inv01 = 1.0 / (s0 * s1);
+  project(p, cx + ox, cy + oy, z0, s1 * inv01, L.u[e][0][j], L.v[e][0][j], ok);
+  project(p, cx - ox, cy - oy, z1, s0 * inv01, L.u[e][1][j], L.v[e][1][j], ok);
   L.depth[e][j] = cz;
 }
 
-// Samples on a length at one per step: at least one, at most cap.
-inline double capped_count(double length, double step, double cap) {
-  const double n = std::ceil(length / step);
+// Samples on a length at one per step (inv_step = 1 / step): at least one, at most cap.
+inline double capped_count(double length, double inv_step, double cap) {
+  const double n = std::ceil(length * inv_step);
   return n < 1 ? 1.0 : (n > cap ? cap : n);
 }
 
@@ -71,20 +77,30 @@ inline double fixed_step(double step) { return std::floor(step * kFixedOne + 0.5
 
 }  // namespace
 
-void outline(const Params& params, Lanes& L) {
+void outline(const Params& params, const Frames& __restrict F, Lanes& __restrict L) {
   const Params p = params;  // a local copy cannot alias the lanes, so its values stay in registers
   for (int j = 0; j < kLanes; ++j) {
+    // camera_from_limb = R_cam world_from_limb: columns X, Y, Z and origin t.
+    double X[3], Y[3], Z[3], t[3];
+    for (int r = 0; r < 3; ++r) {
+      const double r0 = p.R[3 * r], r1 = p.R[3 * r + 1], r2 = p.R[3 * r + 2];
+      X[r] = r0 * F.R[0][j] + r1 * F.R[3][j] + r2 * F.R[6][j];
+      Y[r] = r0 * F.R[1][j] + r1 * F.R[4][j] + r2 * F.R[7][j];
+      Z[r] = r0 * F.R[2][j] + r1 * F.R[5][j] + r2 * F.R[8][j];
+      t[r] = r0 * F.t[0][j] + r1 * F.t[1][j] + r2 * F.t[2][j] + p.T[r];
+    }
     double ok = 1.0;
-    contour_end(p, L, j, 0, 0.0, p.a0[j], p.b0[j], ok);
-    contour_end(p, L, j, 1, p.length[j], p.a1[j], p.b1[j], ok);
+    contour_end(p, X, Y, Z, t, L, j, 0, 0.0, p.a0[j], p.b0[j], ok);
+    contour_end(p, X, Y, Z, t, L, j, 1, p.length[j], p.a1[j], p.b1[j], ok);
     L.ok[j] = ok;
   }
   for (int j = 0; j < kLanes; ++j) {
     for (int side = 0; side < 2; ++side) {  // from the bottom contour point to the top one
       const double u0 = L.u[0][side][j], v0 = L.v[0][side][j], u1 = L.u[1][side][j], v1 = L.v[1][side][j];
       const double du = u1 - u0, dv = v1 - v0;
-      const double n = capped_count(std::sqrt(du * du + dv * dv), p.edge_step, p.cap);
-      const double su = du / n, sv = dv / n;
+      const double n = capped_count(std::sqrt(du * du + dv * dv), p.inv_edge_step, p.cap);
+      const double inv_n = 1.0 / n;
+      const double su = du * inv_n, sv = dv * inv_n;
       L.edge_n[side][j] = n;
       L.edge_u0[side][j] = fixed_start(u0, su), L.edge_v0[side][j] = fixed_start(v0, sv);
       L.edge_du[side][j] = fixed_step(su), L.edge_dv[side][j] = fixed_step(sv);
@@ -97,32 +113,38 @@ void outline(const Params& params, Lanes& L) {
     const double mu = 0.5 * (b0u + b1u - a0u - a1u), mv = 0.5 * (b0v + b1v - a0v - a1v);
     const double wa = std::sqrt((a0u - a1u) * (a0u - a1u) + (a0v - a1v) * (a0v - a1v));
     const double wb = std::sqrt((b0u - b1u) * (b0u - b1u) + (b0v - b1v) * (b0v - b1v));
-    L.grid_na[j] = capped_count(std::sqrt(mu * mu + mv * mv), p.grid_step, p.cap);
-    L.grid_nw[j] = capped_count(0.5 * (wa + wb), p.grid_step, p.cap);
+    const double na = capped_count(std::sqrt(mu * mu + mv * mv), p.inv_grid_step, p.cap);
+    const double nw = capped_count(0.5 * (wa + wb), p.inv_grid_step, p.cap);
+    L.grid_na[j] = na, L.grid_nw[j] = nw, L.grid_inv_na[j] = 1.0 / na, L.grid_inv_nw[j] = 1.0 / nw;
     L.grid_inside[j] = L.edge_inside[0][j] * L.edge_inside[1][j];
   }
 }
 
-void columns(const Lanes& L, const Columns& C) {
-  // Column j of a limb runs along it at s = (j + 0.5) / nw across it, from the bottom edge (A0 -> A1)
-  // to the top edge (B0 -> B1), with na samples.
-  const std::int32_t* __restrict limb = C.limb;
-  const std::int32_t* __restrict jj = C.j;
-  double* __restrict u0 = C.u0;
-  double* __restrict v0 = C.v0;
-  double* __restrict du = C.du;
-  double* __restrict dv = C.dv;
-  for (int c = 0; c < C.count; ++c) {
+namespace {
+// Restrict-qualified parameters (not pointers into one struct) let the compiler gather per-limb values.
+void column_lines(int count, const std::int32_t* __restrict limb, const std::int32_t* __restrict column,
+                  const double* __restrict inv_nw, const double* __restrict inv_na, const double* __restrict a0u,
+                  const double* __restrict a0v, const double* __restrict a1u, const double* __restrict a1v,
+                  const double* __restrict b0u, const double* __restrict b0v, const double* __restrict b1u,
+                  const double* __restrict b1v, double* __restrict u0, double* __restrict v0, double* __restrict du,
+                  double* __restrict dv) {
+  for (int c = 0; c < count; ++c) {
     const int l = limb[c];
-    const double s = (jj[c] + 0.5) / L.grid_nw[l], na = L.grid_na[l];
-    const double bu = L.u[0][0][l] + s * (L.u[0][1][l] - L.u[0][0][l]);
-    const double bv = L.v[0][0][l] + s * (L.v[0][1][l] - L.v[0][0][l]);
-    const double tu = L.u[1][0][l] + s * (L.u[1][1][l] - L.u[1][0][l]);
-    const double tv = L.v[1][0][l] + s * (L.v[1][1][l] - L.v[1][0][l]);
-    const double su = (tu - bu) / na, sv = (tv - bv) / na;
+    const double s = (column[c] + 0.5) * inv_nw[l];
+    const double bu = a0u[l] + s * (a1u[l] - a0u[l]), bv = a0v[l] + s * (a1v[l] - a0v[l]);
+    const double tu = b0u[l] + s * (b1u[l] - b0u[l]), tv = b0v[l] + s * (b1v[l] - b0v[l]);
+    const double su = (tu - bu) * inv_na[l], sv = (tv - bv) * inv_na[l];
     u0[c] = fixed_start(bu, su), v0[c] = fixed_start(bv, sv);
     du[c] = fixed_step(su), dv[c] = fixed_step(sv);
   }
+}
+}  // namespace
+
+// Column j of a limb runs along it at s = (j + 0.5) / nw across it, from the bottom edge (A0 -> A1) to
+// the top edge (B0 -> B1), with na samples.
+void columns(const Lanes& L, const Columns& C) {
+  column_lines(C.count, C.limb, C.j, L.grid_inv_nw, L.grid_inv_na, L.u[0][0], L.v[0][0], L.u[0][1], L.v[0][1], L.u[1][0],
+               L.v[1][0], L.u[1][1], L.v[1][1], C.u0, C.v0, C.du, C.dv);
 }
 
 }  // namespace swarmtrack::outline::SWARMTRACK_ISA

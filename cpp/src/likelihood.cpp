@@ -88,18 +88,15 @@ LimbView limb_view(const outline::Lanes& L, int l) {
           L.v[1][1][l], 0.5 * (L.depth[0][l] + L.depth[1][l]), L.ok[l] != 0.0};
 }
 
-// The kernels' input: each limb's frame in camera coordinates (camera_from_limb = R_cam world_from_limb);
-// the padding lanes are zero (their results are ignored).
-void limb_lanes(const CameraParameters& cam, const Workspace& ws, outline::Lanes& L) {
+// The kernels' input: each limb's world frame, lane by lane; the padding lanes are zero (their results
+// are ignored).
+void limb_frames(const Workspace& ws, outline::Frames& F) {
   for (int l = 0; l < outline::kLanes; ++l) {
     const bool real = l < kLimbs;
     const RigidFrame& f = ws.limb[real ? l : 0];
     for (int r = 0; r < 3; ++r) {
-      const double r0 = cam.R(r, 0), r1 = cam.R(r, 1), r2 = cam.R(r, 2);
-      L.X[r][l] = real ? r0 * f.R(0, 0) + r1 * f.R(1, 0) + r2 * f.R(2, 0) : 0.0;
-      L.Y[r][l] = real ? r0 * f.R(0, 1) + r1 * f.R(1, 1) + r2 * f.R(2, 1) : 0.0;
-      L.Z[r][l] = real ? r0 * f.R(0, 2) + r1 * f.R(1, 2) + r2 * f.R(2, 2) : 0.0;
-      L.t[r][l] = real ? r0 * f.t[0] + r1 * f.t[1] + r2 * f.t[2] + cam.T[r] : 0.0;
+      for (int c = 0; c < 3; ++c) F.R[3 * r + c][l] = real ? f.R(r, c) : 0.0;
+      F.t[r][l] = real ? f.t[r] : 0.0;
     }
   }
 }
@@ -148,9 +145,13 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
     const CameraParameters& p = cam.params();
     outline::Params o{};
     o.fx = p.fx, o.fy = p.fy, o.cx = p.cx, o.cy = p.cy, o.alpha = p.alpha;
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) o.R[3 * r + k] = p.R(r, k);
+      o.T[r] = p.T[r];
+    }
     o.k1 = p.dist[0], o.k2 = p.dist[1], o.p1 = p.dist[2], o.p2 = p.dist[3], o.k3 = p.dist[4];
     o.max_r2 = monotonic_distortion_r2(cam);
-    o.edge_step = options_.edge_step_px, o.grid_step = options_.silhouette_grid_px;
+    o.inv_edge_step = 1.0 / options_.edge_step_px, o.inv_grid_step = 1.0 / options_.silhouette_grid_px;
     for (int l = 0; l < kLimbs; ++l) {
       const LimbShape& s = model_.shape().limbs[l];
       o.length[l] = model_.cone_length(l);
@@ -202,14 +203,15 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   // Columns of the silhouette grids, per thread (their number varies with the pose).
   thread_local std::vector<std::int32_t> column_limb, column_j;
   thread_local std::vector<double> column_fixed;
+  outline::Frames frames;
+  limb_frames(ws, frames);
   double total = 0;
   for (int c = 0; c < cameras(); ++c) {
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
     const outline::Params& params = outline_[c];
     outline::Lanes L;
-    limb_lanes(cameras_[c].params(), ws, L);
-    outline::outline(params, L);
+    outline::outline(params, frames, L);
 
     LimbView views[kLimbs];  // only self-occlusion needs the outlines as quadrilaterals
     if (occlusion)

@@ -6,7 +6,7 @@ namespace swarmtrack::outline {
 namespace {
 
 struct Variant {
-  void (*outline)(const Params&, Lanes&);
+  void (*outline)(const Params&, const Frames&, Lanes&);
   void (*columns)(const Lanes&, const Columns&);
   const char* name;
 };
@@ -29,7 +29,7 @@ const Variant& chosen() {
 
 }  // namespace
 
-void outline(const Params& p, Lanes& lanes) { chosen().outline(p, lanes); }
+void outline(const Params& p, const Frames& f, Lanes& lanes) { chosen().outline(p, f, lanes); }
 void columns(const Lanes& lanes, const Columns& c) { chosen().columns(lanes, c); }
 const char* kernel_level() { return chosen().name; }
 

@@ -63,35 +63,21 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, const std::i
 
 }  // namespace
 
-void SampleSums::add_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n) {
-  if (n <= 0) return;
-  if (n > kCapacity) {  // a line longer than the buffer: in pieces
-    const int half = n / 2;
-    add_line(u0, v0, du, dv, half);
-    add_line(u0 + half * du, v0 + half * dv, du, dv, n - half);
-    return;
-  }
-  if (size_ + n > kCapacity) flush();
+SampleSums::SampleSums(const std::uint8_t* map, int width) : map_(map), width_(width) {
+  write_ = write_indices_scalar, sum_fn_ = sum_scalar;
 #if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) {
-    write_indices_avx512(index_ + size_, u0, v0, du, dv, n, width_);
-    size_ += n;
-    return;
-  }
+  if (cpu_has_avx512()) write_ = write_indices_avx512, sum_fn_ = sum_avx512;
 #endif
-  write_indices_scalar(index_ + size_, u0, v0, du, dv, n, width_);
-  size_ += n;
+}
+
+void SampleSums::add_long_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n) {
+  const int half = n / 2;  // longer than the buffer: in pieces
+  add_line(u0, v0, du, dv, half);
+  add_line(u0 + half * du, v0 + half * dv, du, dv, n - half);
 }
 
 void SampleSums::flush() {
-#if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) {
-    sum_ += sum_avx512(map_, index_, size_);
-    size_ = 0;
-    return;
-  }
-#endif
-  sum_ += sum_scalar(map_, index_, size_);
+  sum_ += sum_fn_(map_, index_, size_);
   size_ = 0;
 }
 

@@ -12,21 +12,25 @@
 
 namespace swarmtrack::outline {
 
-constexpr int kLanes = 16;  // limbs rounded up to whole AVX-512 vectors of doubles
+constexpr int kLanes = 12;  // limbs rounded up to whole AVX2 vectors of doubles
 
 struct Params {
   double fx, fy, cx, cy, alpha, k1, k2, p1, p2, k3;
+  double R[9], T[3];             // cam_from_world, R row-major
   double max_r2;                 // the lens model is trusted for x^2 + y^2 up to this
   double width, height;          // image size, pixels
-  double edge_step, grid_step;   // sampling density, pixels
+  double inv_edge_step, inv_grid_step;  // 1 / sampling step in pixels
   double cap;                    // most samples on one line
   // Per limb: cone length along its z, and the semi-axes (x, y) of its bottom and top end ellipses.
   double length[kLanes], a0[kLanes], b0[kLanes], a1[kLanes], b1[kLanes];
 };
 
+// In: each limb's frame in world coordinates (world_from_limb: R row-major, t), one pose.
+struct Frames {
+  double R[9][kLanes], t[3][kLanes];
+};
+
 struct Lanes {
-  // In: each limb's axes and origin in camera coordinates (x_cam = X x + Y y + Z z + t).
-  double X[3][kLanes], Y[3][kLanes], Z[3][kLanes], t[3][kLanes];
   // Out: contour pixels [end: 0 bottom, 1 top][side], axis depths at the ends, usable (1) or not (0).
   double u[2][2][kLanes], v[2][2][kLanes], depth[2][kLanes], ok[kLanes];
   // Out: per side, the edge line from the bottom to the top contour point: sample count, 16.16 fixed
@@ -34,7 +38,7 @@ struct Lanes {
   double edge_n[2][kLanes], edge_u0[2][kLanes], edge_v0[2][kLanes], edge_du[2][kLanes], edge_dv[2][kLanes];
   double edge_inside[2][kLanes];
   // Out: silhouette grid: samples along the limb (na) and columns across it (nw), all corners inside.
-  double grid_na[kLanes], grid_nw[kLanes], grid_inside[kLanes];
+  double grid_na[kLanes], grid_nw[kLanes], grid_inv_na[kLanes], grid_inv_nw[kLanes], grid_inside[kLanes];
 };
 
 // Columns of the silhouette grids: column c is column j[c] of limb limb[c]; out: 16.16 start and step.
@@ -47,7 +51,7 @@ struct Columns {
 
 #define SWARMTRACK_OUTLINE_KERNELS(isa)                           \
   namespace isa {                                                 \
-  void outline(const Params& p, Lanes& lanes);                    \
+  void outline(const Params& p, const Frames& frames, Lanes& lanes); \
   void columns(const Lanes& lanes, const Columns& columns);       \
   }
 SWARMTRACK_OUTLINE_KERNELS(isa_v2)
@@ -57,7 +61,7 @@ SWARMTRACK_OUTLINE_KERNELS(isa_portable)
 #undef SWARMTRACK_OUTLINE_KERNELS
 
 // The best variant this build has for the running CPU.
-void outline(const Params& p, Lanes& lanes);
+void outline(const Params& p, const Frames& frames, Lanes& lanes);
 void columns(const Lanes& lanes, const Columns& columns);
 // Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
 const char* kernel_level();

@@ -13,12 +13,18 @@ class SampleSums {
  public:
   static constexpr int kCapacity = 4096;  // indices buffered before a pass over the map
 
-  SampleSums(const std::uint8_t* map, int width) : map_(map), width_(width) {}
+  SampleSums(const std::uint8_t* map, int width);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 
   // Adds n samples at pixel (U_k >> 16, V_k >> 16), U_k = u0 + k du, V_k = v0 + k dv, all inside the map.
-  void add_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n);
+  void add_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n) {
+    if (n <= 0) return;
+    if (n > kCapacity) return add_long_line(u0, v0, du, dv, n);
+    if (size_ + n > kCapacity) flush();
+    write_(index_ + size_, u0, v0, du, dv, n, width_);
+    size_ += n;
+  }
   // The sum over every sample added so far.
   std::uint64_t total() {
     flush();
@@ -27,9 +33,14 @@ class SampleSums {
 
  private:
   void flush();
+  void add_long_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n);
 
+  using WriteFn = void (*)(std::int32_t*, std::int32_t, std::int32_t, std::int32_t, std::int32_t, int, int);
+  using SumFn = std::uint64_t (*)(const std::uint8_t*, const std::int32_t*, int);
   const std::uint8_t* map_;
   int width_;
+  WriteFn write_;  // the best variant for the CPU
+  SumFn sum_fn_;
   int size_ = 0;
   std::uint64_t sum_ = 0;
   // 16 spare slots: the vector path writes whole groups of 16 past the last sample.
