@@ -73,7 +73,8 @@ def limb_views(frames, limbs, cone_lengths, cam):
 
 
 def _count(length, step, cap):
-    return np.clip(np.ceil(length / step), 1, cap).astype(np.int64)
+    # The core multiplies by reciprocals (its divider is its bottleneck); the same operations here.
+    return np.clip(np.ceil(length * (1.0 / step)), 1, cap).astype(np.int64)
 
 
 def _lookup(map_, U, V):
@@ -100,7 +101,7 @@ def _inside_quad(quad, u, v):
 def _samples_on_segments(p0, p1, counts):
     """n samples at the centres of n equal steps along each segment, stepped in 16.16 fixed point as
     the core does: F_k = floor((start + 0.5) 2^16) + k floor(step 2^16 + 1/2). Returns pose index, t, U, V, u, v."""
-    step = (p1 - p0) / counts[:, None]
+    step = (p1 - p0) * (1.0 / counts[:, None])
     F0 = np.floor((p0 + 0.5 * step + 0.5) * 65536.0).astype(np.int64)
     dF = np.floor(step * 65536.0 + 0.5).astype(np.int64)
     owner = np.repeat(np.arange(len(counts)), counts)
@@ -173,7 +174,7 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                 # Column j along the limb at s = (j + 0.5) / nw across it, from the bottom edge to the top
                 # edge, with na samples each (the grid of the core, stepped along the limb).
                 col_owner = np.repeat(np.arange(len(nw)), nw)
-                s_ = (np.arange(nw.sum()) - np.repeat(np.cumsum(nw) - nw, nw) + 0.5) / nw[col_owner]
+                s_ = (np.arange(nw.sum()) - np.repeat(np.cumsum(nw) - nw, nw) + 0.5) * (1.0 / nw[col_owner])
                 bottom = A0[col_owner] + s_[:, None] * (A1 - A0)[col_owner]
                 top = B0[col_owner] + s_[:, None] * (B1 - B0)[col_owner]
                 owner, t, U, V, u, v = _samples_on_segments(bottom, top, na[col_owner])
