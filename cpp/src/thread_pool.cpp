@@ -1,8 +1,49 @@
 #include "swarmtrack/thread_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <limits>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 namespace swarmtrack {
+namespace {
+
+// How long an idle thread spins before it sleeps. The search's serial steps between two batches take
+// a few microseconds, a condition-variable wake-up tens of microseconds (more on a loaded machine);
+// spinning longer than this only burns a core another process may want.
+constexpr auto kSpin = std::chrono::microseconds(100);
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// Spins until done() or the spin time is over; returns done().
+template <typename Done>
+bool spin_until(Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  for (;;) {
+    for (int i = 0; i < 64; ++i) {
+      if (done()) return true;
+      cpu_relax();
+    }
+    if (std::chrono::steady_clock::now() > deadline) return done();
+  }
+}
+
+constexpr std::uint64_t pack(std::uint32_t generation, std::uint32_t next) {
+  return (std::uint64_t{generation} << 32) | next;
+}
+constexpr std::uint32_t generation_of(std::uint64_t t) { return static_cast<std::uint32_t>(t >> 32); }
+constexpr std::uint32_t next_of(std::uint64_t t) { return static_cast<std::uint32_t>(t); }
+
+}  // namespace
 
 int ThreadPool::hardware_threads() {
   unsigned n = std::thread::hardware_concurrency();
@@ -17,74 +58,102 @@ ThreadPool::ThreadPool(int threads) {
 ThreadPool::~ThreadPool() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
+    stop_.store(true);
   }
   wake_.notify_all();
   for (auto& t : workers_) t.join();
 }
 
-void ThreadPool::run_chunks(int worker) {
+void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
+  const std::size_t threads = static_cast<std::size_t>(size());
+  std::uint64_t t = ticket_.load(std::memory_order_acquire);
   for (;;) {
-    std::size_t c;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (next_chunk_ >= n_chunks_) return;
-      c = next_chunk_++;
-    }
-    const std::size_t begin = c * chunk_, end = std::min(n_, begin + chunk_);
+    if (generation_of(t) != generation) return;  // a newer batch: this one is finished
+    // Valid for `generation`: a claim below succeeds only while this batch still has unclaimed items,
+    // and the caller does not set up the next batch before every claimed item is done.
+    const std::size_t n = n_.load(std::memory_order_relaxed), min_chunk = min_chunk_.load(std::memory_order_relaxed);
+    const std::size_t begin = next_of(t);
+    if (begin >= n) return;
+    const std::size_t left = n - begin;
+    const std::size_t len = std::min(left, std::max(min_chunk, (left + 2 * threads - 1) / (2 * threads)));
+    if (!ticket_.compare_exchange_weak(t, pack(generation, static_cast<std::uint32_t>(begin + len)),
+                                       std::memory_order_acq_rel, std::memory_order_acquire))
+      continue;  // t now holds the current ticket
     try {
-      (*job_)(begin, end, worker);
+      (*job_.load(std::memory_order_relaxed))(begin, begin + len, worker);
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!error_) error_ = std::current_exception();
     }
-    {
+    // Whoever finishes the last item wakes the caller if it went to sleep; under the mutex, so the
+    // caller either sees the count before it waits or is already waiting (see run()).
+    if (completed_.fetch_add(len, std::memory_order_acq_rel) + len == n) {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (++finished_chunks_ == n_chunks_) done_.notify_all();
+      if (caller_sleeping_) done_.notify_all();
     }
+    t = ticket_.load(std::memory_order_acquire);
   }
 }
 
 void ThreadPool::worker_loop(int worker) {
-  unsigned long seen = 0;
+  std::uint32_t seen = 0;
   for (;;) {
-    {
+    auto fresh = [&] { return stop_.load(std::memory_order_relaxed) || generation_of(ticket_.load()) != seen; };
+    if (!spin_until(fresh)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
+      // Counted before the re-check (both sequentially consistent): either this worker sees the new
+      // batch here, or the caller sees it sleeping and notifies under the mutex.
+      sleeping_workers_.fetch_add(1);
+      wake_.wait(lock, fresh);
+      sleeping_workers_.fetch_sub(1);
     }
-    run_chunks(worker);
+    if (stop_.load()) return;
+    seen = generation_of(ticket_.load(std::memory_order_acquire));
+    run_chunks(seen, worker);
   }
 }
 
 void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
   if (n == 0) return;
-  const std::size_t threads = static_cast<std::size_t>(size());
-  if (threads == 1 || n <= std::max<std::size_t>(min_chunk, 1)) {
+  min_chunk = std::max<std::size_t>(min_chunk, 1);
+  if (size() == 1 || n <= min_chunk) {
     fn(0, n, 0);
     return;
   }
+  constexpr std::size_t kMaxBatch = std::numeric_limits<std::uint32_t>::max();
+  if (n > kMaxBatch) {  // indices are 32-bit in the ticket: run huge ranges as several batches
+    for (std::size_t offset = 0; offset < n; offset += kMaxBatch) {
+      const std::size_t m = std::min(kMaxBatch, n - offset);
+      run(m, [&](std::size_t b, std::size_t e, int w) { fn(offset + b, offset + e, w); }, min_chunk);
+    }
+    return;
+  }
   std::lock_guard<std::mutex> batch(run_mutex_);
+  job_.store(&fn, std::memory_order_relaxed);
+  n_.store(n, std::memory_order_relaxed);
+  min_chunk_.store(min_chunk, std::memory_order_relaxed);
+  completed_.store(0, std::memory_order_relaxed);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    job_ = &fn;
-    n_ = n;
-    // A few chunks per thread balance uneven work without much locking.
-    chunk_ = std::max<std::size_t>(std::max<std::size_t>(min_chunk, 1), (n + 4 * threads - 1) / (4 * threads));
-    n_chunks_ = (n + chunk_ - 1) / chunk_;
-    next_chunk_ = 0;
-    finished_chunks_ = 0;
     error_ = nullptr;
-    ++generation_;
   }
-  wake_.notify_all();
-  run_chunks(0);
+  const std::uint32_t generation = generation_of(ticket_.load(std::memory_order_relaxed)) + 1;
+  ticket_.store(pack(generation, 0));  // publishes the job (sequentially consistent, see worker_loop)
+  if (sleeping_workers_.load() > 0) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    wake_.notify_all();
+  }
+  run_chunks(generation, 0);
+  auto finished = [&] { return completed_.load(std::memory_order_acquire) == n; };
+  if (!spin_until(finished)) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    caller_sleeping_ = true;
+    done_.wait(lock, finished);
+    caller_sleeping_ = false;
+  }
   std::exception_ptr error;
   {
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return finished_chunks_ == n_chunks_; });
-    job_ = nullptr;
+    std::lock_guard<std::mutex> lock(mutex_);
     error = error_;
   }
   if (error) std::rethrow_exception(error);

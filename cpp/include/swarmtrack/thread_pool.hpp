@@ -4,10 +4,19 @@
 // the calling thread; it returns when all chunks are done. Each index is processed exactly once and
 // nothing depends on which worker did it, so results are identical for any thread count. An exception
 // thrown by a chunk is re-raised on the calling thread after the batch has finished.
+//
+// The trackers call run() tens of times per frame on batches of ~50 particles, so a batch must start
+// and finish in microseconds: chunks are claimed with one atomic compare-and-swap (no mutex), idle
+// workers spin briefly (with a pause instruction) before they sleep on a condition variable, and the
+// caller likewise spins briefly for the last chunks. Chunks are "guided": each claim takes a share of
+// what is left, so a batch starts with big chunks (few claims) and ends with small ones (the threads
+// finish together).
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <mutex>
@@ -27,25 +36,33 @@ class ThreadPool {
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int size() const { return static_cast<int>(workers_.size()) + 1; }  // workers plus the caller
-  // min_chunk: below this many items per thread the work is not split (thread start-up dominates).
+  // min_chunk: no chunk is smaller than this (except the last), and a batch of at most min_chunk items
+  // runs on the calling thread alone (waking a worker would cost more than it saves).
   void run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk = 1);
 
   static int hardware_threads();
 
  private:
   void worker_loop(int worker);
-  void run_chunks(int worker);
+  // Claims and runs chunks of batch `generation` until none is left (or a newer batch has started).
+  void run_chunks(std::uint32_t generation, int worker);
 
   std::vector<std::thread> workers_;
+  // The batch: generation (high 32 bits) and the next unclaimed index (low 32 bits) in one word, so a
+  // worker that wakes late for an old batch cannot claim work of a newer one. Publishing a new
+  // generation (release) makes the job fields below visible to the workers that see it (acquire).
+  std::atomic<std::uint64_t> ticket_{0};
+  std::atomic<const ChunkFn*> job_{nullptr};
+  std::atomic<std::size_t> n_{0}, min_chunk_{1};
+  std::atomic<std::size_t> completed_{0};  // items of the current batch finished
+  // Sleeping: workers wait on wake_ once their spin is over; the caller on done_.
   std::mutex mutex_;
-  std::condition_variable wake_;
-  std::condition_variable done_;
-  const ChunkFn* job_ = nullptr;
-  std::size_t n_ = 0, chunk_ = 0, next_chunk_ = 0, n_chunks_ = 0, finished_chunks_ = 0;
-  unsigned long generation_ = 0;
-  bool stop_ = false;
-  std::exception_ptr error_;
-  std::mutex run_mutex_;  // one batch at a time per pool
+  std::condition_variable wake_, done_;
+  std::atomic<int> sleeping_workers_{0};
+  bool caller_sleeping_ = false;  // guarded by mutex_
+  std::atomic<bool> stop_{false};
+  std::exception_ptr error_;  // guarded by mutex_
+  std::mutex run_mutex_;      // one batch at a time per pool
 };
 
 }  // namespace swarmtrack
