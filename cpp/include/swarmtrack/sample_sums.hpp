@@ -13,7 +13,8 @@ class SampleSums {
  public:
   static constexpr int kCapacity = 4096;  // indices buffered before a pass over the map
 
-  SampleSums(const std::uint8_t* map, int width);
+  // vectorised = false: the portable scalar loops whatever the CPU (for tests).
+  SampleSums(const std::uint8_t* map, int width, bool vectorised = true);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 

@@ -1,0 +1,110 @@
+// Every compiled variant of the likelihood's kernels gives bit-identical results.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/sample_sums.hpp"
+#include "swarmtrack/simd.hpp"
+
+using namespace swarmtrack;
+
+namespace {
+
+// Random limb frames 2-6 m in front of a camera with strong distortion, some limbs behind it.
+void random_scene(std::mt19937_64& rng, outline::Params& p, outline::Frames& F) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  p = outline::Params{};
+  p.fx = 800 + 200 * u(rng), p.fy = p.fx * (1 + 0.01 * u(rng)), p.cx = 322 + 5 * u(rng), p.cy = 244 + 5 * u(rng);
+  p.alpha = 0.001 * u(rng), p.k1 = -0.25 + 0.05 * u(rng), p.k2 = 0.1 * u(rng), p.p1 = 0.001 * u(rng);
+  p.p2 = 0.001 * u(rng), p.k3 = 0.01 * u(rng), p.max_r2 = 1.5;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) p.R[3 * r + c] = r == c;
+  p.T[0] = p.T[1] = 0, p.T[2] = 0;
+  p.width = 644, p.height = 488, p.inv_edge_step = 1 / 5.0, p.inv_grid_step = 1 / 10.0, p.cap = 322;
+  for (int l = 0; l < outline::kLanes; ++l) {
+    p.length[l] = 300 * u(rng), p.a0[l] = 60 + 20 * u(rng), p.b0[l] = 50 + 20 * u(rng);
+    p.a1[l] = 40 + 20 * u(rng), p.b1[l] = 30 + 20 * u(rng);
+    // A random rotation from a random unit quaternion.
+    double q[4], n = 0;
+    for (double& x : q) n += (x = u(rng)) * x;
+    n = std::sqrt(n);
+    const double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
+    const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                         2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                         2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)};
+    for (int k = 0; k < 9; ++k) F.R[k][l] = R[k];
+    F.t[0][l] = 1500 * u(rng), F.t[1][l] = 1200 * u(rng), F.t[2][l] = l % 5 == 4 ? -500.0 : 4000 + 2000 * u(rng);
+  }
+}
+
+}  // namespace
+
+TEST(Kernels, OutlineVariantsAreBitIdentical) {
+  if (cpu_x86_level() < 3) GTEST_SKIP() << "only one kernel variant runs on this CPU";
+  std::mt19937_64 rng(5);
+  int usable = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    outline::Params p;
+    outline::Frames F;
+    random_scene(rng, p, F);
+    outline::Lanes a{}, b{}, c{};
+    outline::isa_v2::outline(p, F, a);
+    outline::isa_v3::outline(p, F, b);
+    ASSERT_EQ(0, std::memcmp(&a, &b, sizeof a)) << "trial " << trial;
+    if (cpu_x86_level() >= 4) {
+      outline::isa_v4::outline(p, F, c);
+      ASSERT_EQ(0, std::memcmp(&a, &c, sizeof a)) << "trial " << trial;
+    }
+    std::vector<std::int32_t> limb, j;
+    for (int l = 0; l < 10; ++l) {
+      usable += a.ok[l] != 0;
+      for (int k = 0; k < a.grid_nw[l] && k < 50; ++k) limb.push_back(l), j.push_back(k);
+    }
+    const int n = static_cast<int>(limb.size());
+    std::vector<double> out[3];
+    for (int v = 0; v < 3; ++v) {
+      out[v].assign(4 * n, 0.0);
+      const outline::Columns cols{n, limb.data(), j.data(), out[v].data(), out[v].data() + n, out[v].data() + 2 * n,
+                                  out[v].data() + 3 * n};
+      if (v == 0) outline::isa_v2::columns(a, cols);
+      if (v == 1) outline::isa_v3::columns(a, cols);
+      if (v == 2 && cpu_x86_level() >= 4) outline::isa_v4::columns(a, cols);
+    }
+    ASSERT_EQ(out[0], out[1]) << "trial " << trial;
+    if (cpu_x86_level() >= 4) ASSERT_EQ(out[0], out[2]) << "trial " << trial;
+  }
+  EXPECT_GT(usable, 500);  // the scenes exercise the projection, not only the rejection
+}
+
+TEST(Kernels, SampleSumsMatchTheDirectSum) {
+  std::mt19937_64 rng(9);
+  const int W = 101, H = 77;  // odd sizes: the last pixel's word is not a whole aligned word
+  std::vector<std::uint8_t> map(W * H);
+  for (auto& v : map) v = static_cast<std::uint8_t>(rng());
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    SampleSums fast(map.data(), W), scalar(map.data(), W, false);
+    std::uint64_t direct = 0;
+    for (int line = 0; line < 300; ++line) {
+      // A segment between two points inside the image, stepped in 16.16 fixed point.
+      const double u0 = u(rng) * (W - 1), v0 = u(rng) * (H - 1), u1 = u(rng) * (W - 1), v1 = u(rng) * (H - 1);
+      const int n = 1 + static_cast<int>(u(rng) * (line % 7 == 0 ? 5000 : 40));
+      const auto U0 = static_cast<std::int32_t>(std::floor((u0 + 0.5) * 65536));
+      const auto V0 = static_cast<std::int32_t>(std::floor((v0 + 0.5) * 65536));
+      const auto dU = static_cast<std::int32_t>(std::floor((u1 - u0) / n * 65536));
+      const auto dV = static_cast<std::int32_t>(std::floor((v1 - v0) / n * 65536));
+      for (int k = 0; k < n; ++k) {
+        const std::uint32_t d = 255u - map[((V0 + k * dV) >> 16) * W + ((U0 + k * dU) >> 16)];
+        direct += d * d;
+      }
+      fast.add_line(U0, V0, dU, dV, n);
+      scalar.add_line(U0, V0, dU, dV, n);
+    }
+    ASSERT_EQ(direct, fast.total());
+    ASSERT_EQ(direct, scalar.total());
+  }
+}
