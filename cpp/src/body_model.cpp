@@ -292,11 +292,24 @@ double segment_distance_squared(const Vector3d& p0, const Vector3d& p1, const Ve
 }
 
 bool self_intersecting(const BodyModel& model, const Workspace& ws) {
+  // Most limb pairs are far apart: a pair is tested exactly only when the boxes around its two axis
+  // segments, each grown by the largest radius of its limb, overlap on every axis. Boxes that miss each
+  // other by more than kMargin prove the segments' distance exceeds the largest possible reach, far
+  // beyond rounding (mm, coordinates below 1e5), so the answer is exactly that of the full test.
+  constexpr double kMargin = 1.0;  // mm
+  Vector3d end[kLimbs], lo[kLimbs], hi[kLimbs];
+  for (int l = 0; l < kLimbs; ++l) {
+    end[l] = along_z(ws.limb[l], model.cone_length(l));
+    const double grow = std::max(model.inner_radius(l, 0), model.inner_radius(l, 1)) + 0.5 * kMargin;
+    lo[l] = ws.limb[l].t.cwiseMin(end[l]).array() - grow;
+    hi[l] = ws.limb[l].t.cwiseMax(end[l]).array() + grow;
+  }
   for (const auto& [i, j] : model.tested_pairs()) {
-    const RigidFrame &fi = ws.limb[i], &fj = ws.limb[j];
+    if (lo[i].x() > hi[j].x() || lo[j].x() > hi[i].x() || lo[i].y() > hi[j].y() || lo[j].y() > hi[i].y() ||
+        lo[i].z() > hi[j].z() || lo[j].z() > hi[i].z())
+      continue;
     double s, t;
-    const double d2 = segment_distance_squared(fi.t, along_z(fi, model.cone_length(i)), fj.t,
-                                               along_z(fj, model.cone_length(j)), s, t);
+    const double d2 = segment_distance_squared(ws.limb[i].t, end[i], ws.limb[j].t, end[j], s, t);
     const double reach = model.inner_radius(i, s) + model.inner_radius(j, t);
     if (d2 < reach * reach) return true;
   }
