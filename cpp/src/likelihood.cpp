@@ -200,9 +200,6 @@ void Likelihood::require_observation() const {
 template <typename Sink>
 double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   const bool occlusion = options_.self_occlusion;
-  // Columns of the silhouette grids, per thread (their number varies with the pose).
-  thread_local std::vector<std::int32_t> column_limb, column_j;
-  thread_local std::vector<double> column_fixed;
   outline::Frames frames;
   limb_frames(ws, frames);
   double total = 0;
@@ -253,7 +250,21 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         ++count;
       }
     };
-    column_limb.clear(), column_j.clear();
+    // Silhouette grid columns are set up by the vector kernel in chunks of kChunk.
+    constexpr int kChunk = 128;
+    std::int32_t column_limb[kChunk], column_j[kChunk];
+    double fixed[4][kChunk];
+    int pending = 0;
+    auto add_columns = [&] {
+      outline::columns(L, {pending, column_limb, column_j, fixed[0], fixed[1], fixed[2], fixed[3]});
+      for (int k = 0; k < pending; ++k) {
+        const int l = column_limb[k];
+        const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
+                          static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
+        add_line(false, l, f, static_cast<int>(L.grid_na[l]), L.grid_inside[l] == 0.0, sil_sum, sil_n);
+      }
+      pending = 0;
+    };
     for (int l = 0; l < kLimbs; ++l) {
       if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
         edge_sum += 2 * kMissOutside, edge_n += 2, sil_sum += kMissOutside, sil_n += 1;
@@ -266,21 +277,12 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
           add_line(true, l, f, static_cast<int>(L.edge_n[side][l]), L.edge_inside[side][l] == 0.0, edge_sum, edge_n);
         }
       if (options_.use_silhouettes)
-        for (int j = 0, nw = static_cast<int>(L.grid_nw[l]); j < nw; ++j) column_limb.push_back(l), column_j.push_back(j);
+        for (int j = 0, nw = static_cast<int>(L.grid_nw[l]); j < nw; ++j) {
+          column_limb[pending] = l, column_j[pending] = j;
+          if (++pending == kChunk) add_columns();
+        }
     }
-    if (!column_limb.empty()) {
-      const int count = static_cast<int>(column_limb.size());
-      column_fixed.resize(4 * static_cast<std::size_t>(count));
-      double* fixed = column_fixed.data();
-      outline::columns(L, {count, column_limb.data(), column_j.data(), fixed, fixed + count, fixed + 2 * count,
-                           fixed + 3 * count});
-      for (int k = 0; k < count; ++k) {
-        const int l = column_limb[k];
-        const FixedLine f{static_cast<std::int64_t>(fixed[k]), static_cast<std::int64_t>(fixed[count + k]),
-                          static_cast<std::int64_t>(fixed[2 * count + k]), static_cast<std::int64_t>(fixed[3 * count + k])};
-        add_line(false, l, f, static_cast<int>(L.grid_na[l]), L.grid_inside[l] == 0.0, sil_sum, sil_n);
-      }
-    }
+    if (pending) add_columns();
     edge_sum += edge_batch.total(), sil_sum += sil_batch.total();
     const double we = options_.use_edges && edge_n ? static_cast<double>(edge_sum) / (kMissScale * edge_n) : 0.0;
     const double wsil = options_.use_silhouettes && sil_n ? static_cast<double>(sil_sum) / (kMissScale * sil_n) : 0.0;
