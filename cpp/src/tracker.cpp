@@ -1,6 +1,7 @@
 #include "swarmtrack/tracker.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -99,34 +100,91 @@ void Tracker::evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estima
   loglik.resize(poses.rows());
   likelihood_->evaluate(poses, loglik.data());
   out.evaluations += poses.rows();
+  out.computed_evaluations += poses.rows();
   out.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-void Tracker::validity(const RowMatrixXd& poses, std::vector<char>& valid) const {
-  valid.resize(poses.rows());
-  static_assert(sizeof(char) == sizeof(bool), "bool buffer");
-  batch_is_valid(model_, poses, reinterpret_cast<bool*>(valid.data()), likelihood_->pool());
+bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const {
+  using clock = std::chrono::steady_clock;
+  if (!within_limits(model_, q)) return false;
+  const auto t0 = clock::now();
+  forward_kinematics(model_, q, ws);
+  const auto t1 = clock::now();
+  if (self_intersecting(model_, ws)) return false;  // these kinematics were the hard prior's alone
+  const auto t2 = clock::now();
+  loglik = likelihood_->evaluate_posed(ws);
+  likelihood_seconds += std::chrono::duration<double>((t1 - t0) + (clock::now() - t2)).count();
+  return true;
 }
 
-void Tracker::propagate(const RowMatrixXd& parents, const PoseVector& shift, const PoseVector& scale,
-                        std::uint32_t iteration, RowMatrixXd& out) const {
-  out.resize(parents.rows(), kDof);
+std::vector<double> Tracker::pass_clock() const { return std::vector<double>(likelihood_->pool().size(), 0.0); }
+
+void Tracker::account(const std::vector<double>& clock, long evaluations, long computed, Estimate& out) const {
+  double sum = 0;
+  for (double s : clock) sum += s;
+  out.likelihood_seconds += sum / static_cast<double>(clock.size());
+  out.evaluations += evaluations;
+  out.computed_evaluations += computed;
+}
+
+namespace {
+// Normals 4b .. 4b + 3 of CounterRng::normals (the same Box-Muller on the same uniforms), so that a
+// draw can stop at the first parameter outside its limits.
+inline void normal_block(const std::array<double, 4>& u, double* z) {
+  constexpr double two_pi = 6.283185307179586;
+  for (int pair = 0; pair < 2; ++pair) {
+    const double r = std::sqrt(-2.0 * std::log(u[2 * pair]));
+    const double a = two_pi * u[2 * pair + 1];
+    z[2 * pair] = r * std::cos(a);
+    z[2 * pair + 1] = r * std::sin(a);
+  }
+}
+}  // namespace
+
+void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
+                                  const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
+                                  RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const {
+  const int n = static_cast<int>(parent_of.size());
+  out.resize(n, kDof);
+  loglik.resize(n);
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
-  likelihood_->pool().run(static_cast<std::size_t>(parents.rows()), [&](std::size_t begin, std::size_t end, int) {
+  const PoseParameters& limits = model_.pose_parameters();
+  std::vector<double> clock = pass_clock();
+  likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
     Workspace ws;
-    double noise[kDof];
+    double parent[kDof], z[4];
+    double seconds = 0;
     for (std::size_t i = begin; i < end; ++i) {
-      const auto parent = parents.row(static_cast<Eigen::Index>(i));
+      const int p = static_cast<int>(i);
+      std::copy_n(source.row(parent_of[i]).data(), kDof, parent);
+      if (adjust) adjust(p, parent, ws);
+      double* q = out.row(p).data();
       bool ok = false;
       for (int attempt = 0; attempt <= common_.max_redraws && !ok; ++attempt) {
-        rng_.normals(frame, static_cast<std::uint32_t>(i), iteration, Stream::kPropagate, static_cast<std::uint32_t>(attempt),
-                     noise, kDof);
-        for (int d = 0; d < kDof; ++d) out(i, d) = parent[d] + shift[d] + scale[d] * noise[d];
-        ok = is_valid(model_, out.row(i).data(), ws);
+        // A draw outside the joint limits is rejected as soon as one parameter leaves them: its
+        // remaining normals are never used.
+        bool inside = true;
+        for (int b = 0; 4 * b < kDof && inside; ++b) {
+          normal_block(rng_.uniforms(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
+                                     static_cast<std::uint32_t>(attempt), static_cast<std::uint32_t>(b)),
+                       z);
+          for (int d = 4 * b; d < std::min(kDof, 4 * b + 4); ++d) {
+            q[d] = parent[d] + shift[d] + scale[d] * z[d - 4 * b];
+            inside = inside && q[d] >= limits.lower[d] && q[d] <= limits.upper[d];
+          }
+        }
+        ok = inside && valid_and_score(q, ws, loglik[p], seconds);
       }
-      if (!ok) out.row(i) = parent;  // the parent was valid: keep it rather than an impossible pose
+      if (!ok) {  // the parent was valid: keep it rather than an impossible pose
+        std::copy_n(parent, kDof, q);
+        const auto t0 = std::chrono::steady_clock::now();
+        loglik[p] = likelihood_->evaluate_one(q, ws);
+        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      }
     }
-  }, 16);
+    clock[static_cast<std::size_t>(worker)] += seconds;
+  }, 1);
+  account(clock, n, n, est);
 }
 
 void Tracker::normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights) {

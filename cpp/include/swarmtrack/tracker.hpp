@@ -2,6 +2,7 @@
 // model. `initialise` sets the start; `step(observation)` runs one frame and returns an Estimate.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,12 +26,23 @@ enum class Dynamics { kFirstOrder, kZeroOrder };
 // Options every strategy has.
 struct CommonOptions {
   std::uint64_t seed = 0;
-  int budget = 1000;                      // likelihood evaluations per frame
+  int budget = 1000;                      // likelihood evaluations per frame (Estimate::evaluations)
   Dynamics dynamics = Dynamics::kFirstOrder;
   int max_redraws = 20;                   // PF/APF: redraws of an invalid particle's noise before keeping its parent
   void validate() const;
 };
 
+// Counting and timing. `evaluations` is what the budget counts: one likelihood value per particle the
+// search scored (PF: every particle; APF: every particle of every layer; PSO variants: every particle
+// of every iteration). A PSO particle that the hard prior replaced by a copy of a valid particle has
+// exactly that particle's likelihood, so the value is copied rather than computed again: it counts in
+// `evaluations` (the search used it, as before) but not in `computed_evaluations` (how many the
+// likelihood actually computed).
+// `likelihood_seconds` is the likelihood's work: for each computed evaluation its forward kinematics
+// (shared with the hard prior, which reuses them) and the evaluation itself. The search runs the hard
+// prior and the likelihood of a particle in one pass over the worker pool, so the time is summed per
+// thread and divided by the pool's thread count: seconds - likelihood_seconds is everything else
+// (sampling, hard prior, velocity updates, copies, pool start-up and load imbalance).
 struct Estimate {
   int frame = 0;
   RowMatrixXd particles;                  // (N, 31): particles (PF, APF) or personal bests (PSO variants)
@@ -39,7 +51,8 @@ struct Estimate {
   PoseVector mean_pose = PoseVector::Zero();
   PoseVector best_pose = PoseVector::Zero();
   double best_log_likelihood = 0;
-  long evaluations = 0;
+  long evaluations = 0;                   // likelihood values used (the budget); see above
+  long computed_evaluations = 0;          // of which computed (the rest are exact copies)
   int iterations = 0;                     // PSO iterations or APF layers used
   std::vector<double> betas, survival_rates;  // APF: per layer
   std::vector<double> best_per_iteration;     // PSO: global best log-likelihood after each iteration
@@ -67,11 +80,22 @@ class Tracker {
   virtual void reset(const RowMatrixXd& particles) = 0;
 
   // Helpers shared by the strategies.
+  // Scores every row (wall time counted as likelihood time).
   void evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estimate& out);
-  void validity(const RowMatrixXd& poses, std::vector<char>& valid) const;
-  // parent + shift + scale .* N(0, 1) per particle, redrawn while invalid (then the parent is kept).
-  void propagate(const RowMatrixXd& parents, const PoseVector& shift, const PoseVector& scale, std::uint32_t iteration,
-                 RowMatrixXd& out) const;
+  // The hard prior of q and, when it holds, its log-likelihood on the kinematics the prior computed
+  // (forward kinematics once). Adds the likelihood's part of the time to likelihood_seconds.
+  bool valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const;
+  // Per-thread likelihood seconds of one pass over the pool (indexed by the pool's worker number).
+  std::vector<double> pass_clock() const;
+  // Adds a pass's likelihood time (summed over threads, divided by the thread count) and counts.
+  void account(const std::vector<double>& clock, long evaluations, long computed, Estimate& out) const;
+  // Called per particle (on a pool thread) before it is propagated: may change the parent (APF crossover).
+  using AdjustParent = std::function<void(int i, double* parent, Workspace& ws)>;
+  // One pass over the pool: particle i starts from parent source.row(parent_of[i]) (adjusted), moves to
+  // parent + shift + scale .* N(0, 1), redrawn while invalid (then the parent is kept), and is scored.
+  void propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
+                           const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
+                           RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const;
   static void normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights);
   static PoseVector weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights);
   // Systematic resampling: N indices drawn with one uniform of stream kResample.

@@ -1,5 +1,6 @@
 #include "swarmtrack/search/annealed_particle_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -46,48 +47,52 @@ double AnnealedParticleFilter::beta_for_survival(const Eigen::VectorXd& loglik, 
   return std::exp(0.5 * (lo + hi));
 }
 
-void AnnealedParticleFilter::crossover(RowMatrixXd& particles, std::uint32_t layer) const {
-  // Body parts exchanged between particles: legs, arms, and thorax with head.
+void AnnealedParticleFilter::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i,
+                                       std::uint32_t layer, double* child, Workspace& ws) const {
+  // Body parts exchanged between particles: legs, arms, and thorax with head. child holds parent i on
+  // entry; the partner's parts come from the parents as they were before any crossover.
   static const int parts[5][2] = {{6, 10}, {10, 14}, {14, 20}, {20, 26}, {26, 31}};
-  const RowMatrixXd before = particles;
-  const int n = static_cast<int>(particles.rows());
-  Workspace ws;
-  for (int i = 0; i < n; ++i) {
-    const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
-                                 Stream::kCrossover, 0, 0);
-    if (u[0] >= options_.crossover_rate) continue;
-    const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
-    const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
-                                 Stream::kCrossover, 0, 1);
-    const double pick[5] = {u[2], u[3], v[0], v[1], v[2]};
-    for (int p = 0; p < 5; ++p)
-      if (pick[p] < 0.5)
-        for (int d = parts[p][0]; d < parts[p][1]; ++d) particles(i, d) = before(partner, d);
-    if (!is_valid(model_, particles.row(i).data(), ws)) particles.row(i) = before.row(i);  // keep only valid offspring
-  }
+  const int n = static_cast<int>(parent_of.size());
+  const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
+                               Stream::kCrossover, 0, 0);
+  if (u[0] >= options_.crossover_rate) return;
+  const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
+  const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
+                               Stream::kCrossover, 0, 1);
+  const double pick[5] = {u[2], u[3], v[0], v[1], v[2]};
+  double offspring[kDof];
+  std::copy_n(child, kDof, offspring);
+  for (int p = 0; p < 5; ++p)
+    if (pick[p] < 0.5)
+      for (int d = parts[p][0]; d < parts[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
+  if (is_valid(model_, offspring, ws)) std::copy_n(offspring, kDof, child);  // keep only valid offspring
 }
 
 void AnnealedParticleFilter::search(const PoseVector& shift, Estimate& out) {
   const int n = particle_count();
   const PoseVector p0 = options_.p0_scale * prior_.max_abs_diff;
-  RowMatrixXd current = particles_, parents(n, kDof), x;
+  RowMatrixXd current = particles_, x;
   Eigen::VectorXd weights = weights_, loglik;
   for (int m = 0; m < options_.layers; ++m) {
     const std::vector<int> idx = resample(weights, n, static_cast<std::uint32_t>(m));
-    for (int i = 0; i < n; ++i) parents.row(i) = current.row(idx[i]);
-    if (options_.crossover && m > 0) crossover(parents, static_cast<std::uint32_t>(m));
+    AdjustParent adjust;
+    if (options_.crossover && m > 0)
+      adjust = [&](int i, double* parent, Workspace& ws) {
+        crossover(current, idx, i, static_cast<std::uint32_t>(m), parent, ws);
+      };
     const PoseVector scale = p0 * std::pow(options_.covariance_decay, 0.5 * m);
-    propagate(parents, m == 0 ? shift : PoseVector::Zero(), scale, static_cast<std::uint32_t>(m), x);
-    evaluate(x, loglik, out);
+    // Resampling, crossover, diffusion and weighting of every particle in one pass over the pool.
+    propagate_and_score(current, idx, m == 0 ? shift : PoseVector::Zero(), scale, static_cast<std::uint32_t>(m), adjust,
+                        x, loglik, out);
     const double beta = beta_for_survival(loglik, options_.survival_rate);
     normalise(loglik, beta, weights);
     out.betas.push_back(beta);
     out.survival_rates.push_back(1.0 / (weights.squaredNorm() * n));
-    current = x;
+    current.swap(x);
   }
   particles_ = current;
   weights_ = weights;
-  out.particles = current;
+  out.particles = std::move(current);
   out.weights = weights;
   out.log_likelihoods = loglik;
   out.iterations = options_.layers;

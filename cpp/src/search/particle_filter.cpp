@@ -24,15 +24,12 @@ void ParticleFilter::reset(const RowMatrixXd& particles) {
 void ParticleFilter::search(const PoseVector& shift, Estimate& out) {
   const int n = particle_count();
   const std::vector<int> idx = resample(weights_, n, 0);
-  RowMatrixXd parents(n, kDof);
-  for (int i = 0; i < n; ++i) parents.row(i) = particles_.row(idx[i]);
   RowMatrixXd x;
-  propagate(parents, shift, options_.noise_scale * prior_.std, 0, x);
   Eigen::VectorXd loglik;
-  evaluate(x, loglik, out);
+  propagate_and_score(particles_, idx, shift, options_.noise_scale * prior_.std, 0, nullptr, x, loglik, out);
   normalise(loglik, options_.beta, weights_);
-  particles_ = x;
   out.particles = x;
+  particles_ = std::move(x);
   out.weights = weights_;
   out.log_likelihoods = loglik;
   out.iterations = 1;

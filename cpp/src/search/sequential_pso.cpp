@@ -3,8 +3,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "swarmtrack/thread_pool.hpp"
-
 namespace swarmtrack {
 
 void PsoOptions::validate() const {
@@ -18,26 +16,22 @@ SequentialPSO::SequentialPSO(std::shared_ptr<Likelihood> likelihood, const Motio
   options.validate();
 }
 
-void SequentialPSO::update_velocity(int n, const RowMatrixXd& x, const RowMatrixXd& pbest, const PoseVector& gbest,
-                                    RowMatrixXd& v) const {
-  const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
-  // Per particle on the pool: every draw is keyed by the particle, so the thread count changes nothing.
-  likelihood_->pool().run(static_cast<std::size_t>(x.rows()), [&](std::size_t begin, std::size_t end, int) {
-    for (std::size_t i = begin; i < end; ++i)
-      for (int b = 0; 4 * b < 2 * kDof; ++b) {
-        const auto u = rng_.uniforms(frame, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
-                                     Stream::kVelocity, 0, static_cast<std::uint32_t>(b));
-        for (int k = 0; k < 4; ++k) {
-          const int j = 4 * b + k;  // uniforms 0..30 for the cognitive term, 31..61 for the social term
-          if (j >= 2 * kDof) break;
-          const int d = j % kDof;
-          if (j < kDof)
-            v(i, d) = options_.chi * (v(i, d) + options_.c1 * u[k] * (pbest(i, d) - x(i, d)));
-          else
-            v(i, d) += options_.chi * options_.c2 * u[k] * (gbest[d] - x(i, d));
-        }
-      }
-  }, 4);
+void SequentialPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+                                    double* v) const {
+  // Every draw is keyed by the particle, so the thread count changes nothing.
+  for (int b = 0; 4 * b < 2 * kDof; ++b) {
+    const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i),
+                                 static_cast<std::uint32_t>(n + 1), Stream::kVelocity, 0, static_cast<std::uint32_t>(b));
+    for (int k = 0; k < 4; ++k) {
+      const int j = 4 * b + k;  // uniforms 0..30 for the cognitive term, 31..61 for the social term
+      if (j >= 2 * kDof) break;
+      const int d = j % kDof;
+      if (j < kDof)
+        v[d] = options_.chi * (v[d] + options_.c1 * u[k] * (pbest[d] - x[d]));
+      else
+        v[d] += options_.chi * options_.c2 * u[k] * (gbest[d] - x[d]);
+    }
+  }
 }
 
 }  // namespace swarmtrack

@@ -26,43 +26,80 @@ SwarmTracker::SwarmTracker(std::shared_ptr<Likelihood> likelihood, const MotionP
   p0_ = options.p0_scale * prior_.max_abs_diff;
 }
 
-void SwarmTracker::replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration) const {
-  std::vector<char> ok;
-  validity(x, ok);
-  std::vector<int> good;
+void SwarmTracker::replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration,
+                                   const std::vector<char>& valid, Eigen::VectorXd& f, const Eigen::VectorXd* fallback_f,
+                                   std::vector<int>& unscored) const {
+  std::vector<int>& good = good_;
+  good.clear();
+  unscored.clear();
   for (int i = 0; i < x.rows(); ++i)
-    if (ok[i]) good.push_back(i);
-  const RowMatrixXd before = x;
+    if (valid[i]) good.push_back(i);
   for (int i = 0; i < x.rows(); ++i) {
-    if (ok[i]) continue;
+    if (valid[i]) continue;
     if (good.empty()) {
       x.row(i) = fallback.row(i);
+      if (fallback_f) f[i] = (*fallback_f)[i];
+      else unscored.push_back(i);
       continue;
     }
     const double u = rng_.uniform(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration, Stream::kReplace);
-    x.row(i) = before.row(good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))]);
+    // A valid row never changes here, so it is its own state from before the replacement.
+    const int j = good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))];
+    x.row(i) = x.row(j);
+    f[i] = f[j];  // the same pose on the same frame: the same likelihood, bit for bit
   }
 }
 
 void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   const int n = swarm_.particles, M = swarm_.max_iterations();
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
-  // x^{i,0} ~ N(p^i_{t-1} + shift, P_0)
-  RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof);
-  likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int) {
-    double noise[kDof];
-    for (std::size_t i = begin; i < end; ++i) {
-      rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
-      for (int d = 0; d < kDof; ++d) x(i, d) = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
-    }
-  }, 4);
-  replace_invalid(x, pbest_, 0);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
-  RowMatrixXd pbest;
-  Eigen::VectorXd fp, f;
+  RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest;
+  Eigen::VectorXd fp, f(n);
+  std::vector<char> valid(n);
+  std::vector<int> unscored;
+  PoseVector gbest;
   Eigen::Index g = 0;
   for (int it = 0; it < M; ++it) {
-    evaluate(x, f, out);
+    // One pass over the pool per iteration: each particle moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift,
+    // P_0); then the velocity rule, clamped), is checked against the hard prior and, when valid, scored.
+    if (it > 0) prepare_velocity(it - 1);
+    std::vector<double> clock = pass_clock();
+    likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
+      Workspace ws;
+      double seconds = 0;
+      for (std::size_t k = begin; k < end; ++k) {
+        const int i = static_cast<int>(k);
+        double* xi = x.row(i).data();
+        if (it == 0) {
+          double noise[kDof];
+          rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
+          for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
+        } else {
+          double* vi = v.row(i).data();
+          update_velocity(it - 1, i, xi, pbest.row(i).data(), gbest, vi);
+          for (int d = 0; d < kDof; ++d) vi[d] = std::min(vmax[d], std::max(-vmax[d], vi[d]));
+          for (int d = 0; d < kDof; ++d) xi[d] += vi[d];
+        }
+        valid[k] = valid_and_score(xi, ws, f[i], seconds);
+      }
+      clock[static_cast<std::size_t>(worker)] += seconds;
+    }, 1);
+    long computed = 0;
+    for (char ok : valid) computed += ok;
+    // Invalid particles become copies of valid ones (with their likelihood); with none valid, their
+    // personal best (at it = 0 last frame's, which this frame has not scored yet).
+    replace_invalid(x, it == 0 ? pbest_ : pbest, static_cast<std::uint32_t>(it), valid, f, it == 0 ? nullptr : &fp,
+                    unscored);
+    account(clock, n, computed, out);
+    if (!unscored.empty()) {
+      RowMatrixXd rows(static_cast<Eigen::Index>(unscored.size()), kDof);
+      for (std::size_t k = 0; k < unscored.size(); ++k) rows.row(static_cast<Eigen::Index>(k)) = x.row(unscored[k]);
+      Eigen::VectorXd fr;
+      evaluate(rows, fr, out);
+      out.evaluations -= static_cast<long>(unscored.size());  // already counted above
+      for (std::size_t k = 0; k < unscored.size(); ++k) f[unscored[k]] = fr[static_cast<Eigen::Index>(k)];
+    }
     if (it == 0) {
       pbest = x, fp = f;  // personal bests reset to the starts, scored on this frame
     } else {
@@ -76,12 +113,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     if (swarm_.early_stop && done >= swarm_.min_iterations && done > swarm_.stop_patience &&
         out.best_per_iteration[done - 1] - out.best_per_iteration[done - 1 - swarm_.stop_patience] < swarm_.stop_tolerance)
       break;
-    if (it == M - 1) break;
-    update_velocity(it, x, pbest, pbest.row(g).transpose(), v);
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < kDof; ++d) v(i, d) = std::min(vmax[d], std::max(-vmax[d], v(i, d)));
-    x += v;
-    replace_invalid(x, pbest, static_cast<std::uint32_t>(it + 1));
+    gbest = pbest.row(g).transpose();
   }
   pbest_ = pbest;
   out.particles = pbest;

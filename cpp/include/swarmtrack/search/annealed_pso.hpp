@@ -21,11 +21,14 @@ class AnnealedPSO : public SwarmTracker {
   const ApsoOptions& options() const { return options_; }
 
  protected:
-  void update_velocity(int n, const RowMatrixXd& x, const RowMatrixXd& pbest, const PoseVector& gbest,
-                       RowMatrixXd& v) const override;
+  void prepare_velocity(int n) override;
+  void update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+                       double* v) const override;
 
  private:
   ApsoOptions options_;
+  double beta_ = 0;                   // beta_n of the iteration being updated (Eq. 7)
+  PoseVector P_ = PoseVector::Zero();  // P_n (Eq. 6)
 };
 
 }  // namespace swarmtrack

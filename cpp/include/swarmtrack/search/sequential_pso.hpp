@@ -20,8 +20,8 @@ class SequentialPSO : public SwarmTracker {
   const PsoOptions& options() const { return options_; }
 
  protected:
-  void update_velocity(int n, const RowMatrixXd& x, const RowMatrixXd& pbest, const PoseVector& gbest,
-                       RowMatrixXd& v) const override;
+  void update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+                       double* v) const override;
 
  private:
   PsoOptions options_;

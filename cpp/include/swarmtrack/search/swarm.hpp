@@ -31,15 +31,24 @@ class SwarmTracker : public Tracker {
  protected:
   void search(const PoseVector& shift, Estimate& out) override;
   void reset(const RowMatrixXd& particles) override { pbest_ = particles; }
-  // The strategy's velocity rule for iteration n (before clamping); rows are particles.
-  virtual void update_velocity(int n, const RowMatrixXd& x, const RowMatrixXd& pbest, const PoseVector& gbest,
-                               RowMatrixXd& v) const = 0;
-  // Replaces invalid rows of x by copies of randomly chosen valid rows (their personal best when none is valid).
-  void replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration) const;
+  // The strategy's velocity rule for iteration n (before clamping), one particle at a time on a pool
+  // thread: x, pbest and v are that particle's rows (31 values); v holds the previous velocity on entry.
+  // prepare_velocity(n) runs first, on the calling thread, for what all particles share.
+  virtual void prepare_velocity(int /*n*/) {}
+  virtual void update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+                               double* v) const = 0;
+  // Replaces invalid rows of x by copies of randomly chosen valid rows and copies their likelihood f;
+  // with no valid row, by fallback's row and fallback_f's value, or (fallback_f null) lists the row
+  // in unscored for the caller to score.
+  void replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration, const std::vector<char>& valid,
+                       Eigen::VectorXd& f, const Eigen::VectorXd* fallback_f, std::vector<int>& unscored) const;
 
   SwarmOptions swarm_;
   PoseVector p0_;
   RowMatrixXd pbest_;
+
+ private:
+  mutable std::vector<int> good_;  // replace_invalid's scratch (the calling thread only)
 };
 
 }  // namespace swarmtrack
