@@ -5,7 +5,7 @@
   fig2       the paper's Fig. 2: log-likelihood of the ground truth against the best pose a long search
              (APSOPF, 20000 evaluations, started at the truth) finds, frame by frame
 
-  python bench/accuracy.py [--frames 100] [--seeds 3] [--checks budget,occlusion,fig2] [--out DIR]
+  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--checks budget,occlusion,fig2] [--out DIR]
 
 Writes DIR/accuracy.json, DIR/fig2.png and prints Markdown tables. Mean errors are Eq. 9 (mm) over the
 tracked frames, averaged over seeds (± standard deviation over seeds).
@@ -28,21 +28,35 @@ def _track(seq, algorithm, seed, budget, likelihood_options=None, **options):
     return r["mean_error_weighted_mm"] if "mean_error_weighted_mm" in r else r["mean_error_mm"], time.perf_counter() - t
 
 
+def _track_both(seq, algorithm, seed, budget, **options):
+    """(Eq. 9 error, error of the weighted-mean pose, seconds) of one run."""
+    from swarmtrack.tracking import track_sequence
+    t = time.perf_counter()
+    r = track_sequence(seq, algorithm, seed=seed, budget=budget, threads=1, progress=False, plots=False,
+                       exports=False, **options)
+    return r["mean_error_weighted_mm"], r["mean_error_mm"], time.perf_counter() - t
+
+
 def _row(values):
     v = np.asarray(values, dtype=float)
     return {"mean_mm": float(v.mean()), "std_mm": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
             "per_seed_mm": v.round(2).tolist()}
 
 
+BUDGET_ROWS = (("APSOPF, 1000 evaluations", "apsopf", 1000, {}),
+               ("APSOPF, 1000 evaluations, no early stop", "apsopf", 1000, {"early_stop": False}),
+               ("APSOPF, 1000 evaluations, no early stop, p0_scale=1.5, clamp_fraction=1", "apsopf", 1000,
+                {"early_stop": False, "p0_scale": 1.5, "clamp_fraction": 1.0}),
+               ("APF, 1000 evaluations", "apf", 1000, {}),
+               ("APF, 20000 evaluations", "apf", 20000, {}))
+
+
 def budget_check(seq, seeds):
+    """Eq. 9 error (the table's main column) and the weighted-mean pose's error of every row."""
     rows = {}
-    for label, algorithm, budget, options in (("APSOPF, 1000 evaluations", "apsopf", 1000, {}),
-                                              ("APSOPF, 1000 evaluations, no early stop", "apsopf", 1000,
-                                               {"early_stop": False}),
-                                              ("APF, 1000 evaluations", "apf", 1000, {}),
-                                              ("APF, 20000 evaluations", "apf", 20000, {})):
-        errors, seconds = zip(*[_track(seq, algorithm, s, budget, **options) for s in seeds])
-        rows[label] = {**_row(errors), "seconds_per_run": float(np.mean(seconds))}
+    for label, algorithm, budget, options in BUDGET_ROWS:
+        eq9, mean_pose, seconds = zip(*[_track_both(seq, algorithm, s, budget, **options) for s in seeds])
+        rows[label] = {**_row(eq9), "mean_pose": _row(mean_pose), "seconds_per_run": float(np.mean(seconds))}
     return rows
 
 
@@ -97,10 +111,12 @@ def fig2_check(seq, out_dir, every=5, budget=20000):
 
 
 def markdown(rows):
-    lines = ["| configuration | mean error (mm) | std over seeds | per seed | seconds per run |", "|---|---:|---:|---|---:|"]
+    lines = ["| configuration | mean error (mm) | std over seeds | per seed | mean-pose error (mm) | seconds per run |",
+             "|---|---:|---:|---|---:|---:|"]
     for label, r in rows.items():
+        mp = f"{r['mean_pose']['mean_mm']:.1f}" if "mean_pose" in r else ""
         lines.append(f"| {label} | {r['mean_mm']:.1f} | {r['std_mm']:.1f} | {', '.join(f'{x:.1f}' for x in r['per_seed_mm'])}"
-                     f" | {r['seconds_per_run']:.1f} |")
+                     f" | {mp} | {r['seconds_per_run']:.1f} |")
     return "\n".join(lines)
 
 
@@ -110,14 +126,15 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--checks", default="budget,occlusion,fig2")
     ap.add_argument("--out", default="bench-accuracy")
+    ap.add_argument("--sequence-seed", type=int, default=0, help="seed of the synthetic sequence (default 0)")
     args = ap.parse_args()
     from swarmtrack.synth.generate import default_sequence
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    seq = default_sequence(frames=args.frames)
+    seq = default_sequence(frames=args.frames, seed=args.sequence_seed)
     seeds = list(range(args.seeds))
-    result = {"sequence": seq.name, "frames": args.frames, "seeds": seeds}
+    result = {"sequence": seq.name, "sequence_seed": args.sequence_seed, "frames": args.frames, "seeds": seeds}
     checks = args.checks.split(",")
     if "budget" in checks:
         result["budget"] = budget_check(seq, seeds)
