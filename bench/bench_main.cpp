@@ -17,6 +17,7 @@
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
 #include "swarmtrack/likelihood.hpp"
+#include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/search/annealed_particle_filter.hpp"
 #include "swarmtrack/search/annealed_pso.hpp"
 #include "swarmtrack/search/particle_filter.hpp"
@@ -87,8 +88,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const BodyModel model = BodyModel::default_model();
-  std::printf("{\n  \"machine\": {\"hardware_threads\": %d},\n  \"settings\": {\"poses\": %d, \"repeats\": %d},\n",
-              ThreadPool::hardware_threads(), n, repeats);
+  std::printf("{\n  \"machine\": {\"hardware_threads\": %d, \"kernels\": \"%s\"},\n  \"settings\": {\"poses\": %d, \"repeats\": %d},\n",
+              ThreadPool::hardware_threads(), outline::kernel_level(), n, repeats);
   const int thread_counts[] = {1, 2};
   const bench::Scene scene = bench::make_scene(model);
   std::vector<ImageView> images;

@@ -1,5 +1,6 @@
 #include <pybind11/pybind11.h>
 
+#include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace py = pybind11;
@@ -15,6 +16,8 @@ void bind_trackers(py::module_& m);
 PYBIND11_MODULE(_core, m) {
   m.doc() = "swarmtrack C++ core (pybind11 bindings)";
   m.def("hardware_threads", &swarmtrack::ThreadPool::hardware_threads);
+  m.def("kernel_level", &swarmtrack::outline::kernel_level,
+        "The instruction-set level of the likelihood kernels chosen for this CPU (x86-64-v2/v3/v4 or portable)");
   swarmtrack::bindings::bind_body_model(m);
   swarmtrack::bindings::bind_camera(m);
   swarmtrack::bindings::bind_features(m);

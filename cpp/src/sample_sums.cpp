@@ -66,7 +66,7 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, const std::i
 SampleSums::SampleSums(const std::uint8_t* map, int width, bool vectorised) : map_(map), width_(width) {
   write_ = write_indices_scalar, sum_fn_ = sum_scalar;
 #if SWARMTRACK_X86_DISPATCH
-  if (vectorised && cpu_has_avx512()) write_ = write_indices_avx512, sum_fn_ = sum_avx512;
+  if (vectorised && cpu_x86_level() >= 4) write_ = write_indices_avx512, sum_fn_ = sum_avx512;
 #else
   (void)vectorised;
 #endif

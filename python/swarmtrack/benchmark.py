@@ -54,7 +54,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     rng = np.random.default_rng(seed)
     q = np.clip(scene.pose + rng.normal(size=(poses, 31)) * body.motion_std * 2, body.lower, body.upper)
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                          "cpu_count": os.cpu_count()},
+                          "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
               "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats,
                            "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
 
