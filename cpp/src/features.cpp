@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -9,6 +10,15 @@
 
 #include "swarmtrack/simd.hpp"
 #include "swarmtrack/thread_pool.hpp"
+
+#if SWARMTRACK_X86_DISPATCH
+// GCC 12's AVX-512 headers trip its own uninitialised-value warnings (_mm512_undefined_*).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+#endif
 
 namespace swarmtrack {
 namespace {
@@ -154,95 +164,248 @@ int reflect101(int i, int n) {
   return i;
 }
 
-// Row kernels of the fast edge map, written as plain loops that GCC vectorises for each clone. The map is
-// built row by row: Sobel of grey rows y-1..y+1 -> binary edges -> horizontal blur into a ring of 2r+1
-// rows -> vertical blur of the ring -> scaled output row; everything stays in L1/L2.
+// Row kernels of the fast edge map. The map is built row by row: Sobel of grey rows y-1..y+1 -> binary
+// edges -> horizontal blur into a ring of 2r+1 rows -> vertical blur of the ring -> scaled output row, so
+// everything stays in L1/L2. The portable kernels work on blocks of kBlock pixels with constant trip
+// counts, which GCC vectorises for each clone even at -O2; the scratch rows are padded to whole blocks
+// (kernels may compute, and write, garbage lanes past the width in them), the caller's images are only
+// accessed below the width.
+constexpr int kBlock = 64;
+
+int whole_blocks(int w) { return (w + kBlock - 1) / kBlock * kBlock; }
+
+inline std::uint16_t edge_at(const std::int16_t* s, const std::int16_t* d, int x, std::int32_t limit) {
+  const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];  // |gx|, |gy| <= 1020
+  return gx * gx + gy * gy > limit ? 0xFFFF : 0;
+}
 
 // Binary edges of one row as 16-bit masks (0 or 0xFFFF), so that a blur tap is an AND. Exact integer
-// Sobel (the same numbers as OpenCV's CV_16S 3x3 with BORDER_REFLECT_101): s and d (width + 2 entries,
-// x at [x + 1]) are the vertical [1 2 1] smoothing and [-1 0 1] difference of the three rows.
+// Sobel (the same numbers as OpenCV's CV_16S 3x3 with BORDER_REFLECT_101): s and d (x at [x + 1]) are the
+// vertical [1 2 1] smoothing and [-1 0 1] difference of the three rows.
 SWARMTRACK_CLONES
-void edge_row(const std::uint8_t* g0, const std::uint8_t* g1, const std::uint8_t* g2, int w, std::int32_t limit,
-              const std::uint8_t* keep, std::int16_t* s, std::int16_t* d, std::uint16_t* e) {
-  for (int x = 0; x < w; ++x) {
+void edge_row(const std::uint8_t* __restrict g0, const std::uint8_t* __restrict g1, const std::uint8_t* __restrict g2,
+              int w, std::int32_t limit, const std::uint8_t* __restrict keep, std::int16_t* __restrict s,
+              std::int16_t* __restrict d, std::uint16_t* __restrict e) {
+  int x = 0;
+  for (; x + kBlock <= w; x += kBlock)
+    for (int i = x; i < x + kBlock; ++i) {
+      s[i + 1] = static_cast<std::int16_t>(g0[i] + 2 * g1[i] + g2[i]);
+      d[i + 1] = static_cast<std::int16_t>(g2[i] - g0[i]);
+    }
+  for (; x < w; ++x) {
     s[x + 1] = static_cast<std::int16_t>(g0[x] + 2 * g1[x] + g2[x]);
     d[x + 1] = static_cast<std::int16_t>(g2[x] - g0[x]);
   }
   const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
   s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
-  // |gx|, |gy| <= 1020: the squares sum to below 2^21.
   if (keep) {
-    for (int x = 0; x < w; ++x) {
-      const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];
-      e[x] = (gx * gx + gy * gy > limit) & (keep[x] != 0) ? 0xFFFF : 0;
-    }
+    for (x = 0; x + kBlock <= w; x += kBlock)
+      for (int i = x; i < x + kBlock; ++i) e[i] = edge_at(s, d, i, limit) & (keep[i] ? 0xFFFF : 0);
+    for (; x < w; ++x) e[x] = edge_at(s, d, x, limit) & (keep[x] ? 0xFFFF : 0);
   } else {
-    for (int x = 0; x < w; ++x) {
-      const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];
-      e[x] = gx * gx + gy * gy > limit ? 0xFFFF : 0;
-    }
+    for (x = 0; x < w; x += kBlock)
+      for (int i = x; i < x + kBlock; ++i) e[i] = edge_at(s, d, i, limit);
   }
 }
 
 // h[x] = sum_j k[j] e[x + j] (e padded by r on each side): at most the kernel's sum 2^14, so 16 bits.
 SWARMTRACK_CLONES
-void hblur_row(const std::uint16_t* e, int w, const std::uint16_t* k, int ksize, std::uint16_t* h) {
-  for (int x = 0; x < w; ++x) h[x] = k[0] & e[x];
-  for (int j = 1; j < ksize; ++j) {
-    const std::uint16_t kj = k[j];
-    const std::uint16_t* src = e + j;
-    for (int x = 0; x < w; ++x) h[x] = static_cast<std::uint16_t>(h[x] + (kj & src[x]));
+void hblur_row(const std::uint16_t* __restrict e, int w, const std::uint16_t* __restrict k, int ksize,
+               std::uint16_t* __restrict h) {
+  for (int x = 0; x < w; x += kBlock) {
+    for (int i = x; i < x + kBlock; ++i) h[i] = k[0] & e[i];
+    for (int j = 1; j < ksize; ++j)
+      for (int i = x; i < x + kBlock; ++i) h[i] = static_cast<std::uint16_t>(h[i] + (k[j] & e[i + j]));
   }
 }
 
 // out[x] = min(255, floor((255 a + line / 2) / line)) with a = sum_j k[j] rows[j][x] (< 2^28) and
-// line = 2^14 kc. Nested floor division: floor(n / (2^14 kc)) = floor(floor(n / 2^14) / kc), and the
-// inner quotient m is computed without overflowing 32 bits by splitting a at bit 14. m < 2^23 is exact in
-// float, and a non-integer m / kc is at least 1 / kc >= 2^-14 below the next integer while the float
-// quotient (at most 256) is off by at most 2^-16: truncating it gives the exact floor.
+// line = 2^14 kc. The kernel is symmetric, so rows j and 2r - j are added before multiplying. With a
+// clipped to line, nested floor division floor(n / (2^14 kc)) = floor(floor(n / 2^14) / kc), the inner
+// quotient m (< 2^22) computed without overflowing 32 bits by splitting a at bit 14; then floor(m / kc) =
+// trunc((m + 0.5f) * fl(1 / kc)) in float, exactly: (m + 0.5) / kc is at least 0.5 / kc from an integer
+// while the float error is below that (checked exhaustively for every kc in [1, 2^14] and m in
+// [0, 255.5 kc], 3.4e10 cases).
+// a[i] += kj (p[i] + q[i]) over a block; restrict tells the vectoriser that a is not one of the rows.
+inline void add_taps(std::int32_t* __restrict a, const std::uint16_t* __restrict p, const std::uint16_t* __restrict q,
+                     std::int32_t kj) {
+  for (int i = 0; i < kBlock; ++i) a[i] += kj * (p[i] + q[i]);
+}
+
 SWARMTRACK_CLONES
 void vblur_row(const std::uint16_t* const* rows, const std::int32_t* k, int ksize, int w, std::int32_t kc,
-               std::int32_t* acc, std::uint8_t* out) {
-  for (int x = 0; x < w; ++x) acc[x] = k[0] * rows[0][x];
-  for (int j = 1; j < ksize; ++j) {
-    const std::int32_t kj = k[j];
-    const std::uint16_t* src = rows[j];
-    for (int x = 0; x < w; ++x) acc[x] += kj * src[x];
-  }
+               std::uint8_t* __restrict out) {
+  const int r = ksize / 2;
   const std::int32_t line = kc << 14, half = kc << 13;
-  const float divisor = static_cast<float>(kc);
-  for (int x = 0; x < w; ++x) {
-    const std::int32_t a = acc[x] < line ? acc[x] : line;
-    const std::int32_t m = 255 * (a >> 14) + ((255 * (a & 0x3FFF) + half) >> 14);
-    out[x] = static_cast<std::uint8_t>(static_cast<std::int32_t>(static_cast<float>(m) / divisor));
+  const float inv = 1.0f / static_cast<float>(kc);
+  for (int x = 0; x < w; x += kBlock) {
+    std::int32_t a[kBlock];
+    std::uint8_t q[kBlock];
+    const std::uint16_t* centre = rows[r] + x;
+    for (int i = 0; i < kBlock; ++i) a[i] = kc * centre[i];
+    for (int j = 0; j < r; ++j) add_taps(a, rows[j] + x, rows[ksize - 1 - j] + x, k[j]);
+    for (int i = 0; i < kBlock; ++i) {
+      const std::int32_t c = a[i] < line ? a[i] : line;
+      const std::int32_t m = 255 * (c >> 14) + ((255 * (c & 0x3FFF) + half) >> 14);
+      q[i] = static_cast<std::uint8_t>(static_cast<std::int32_t>((static_cast<float>(m) + 0.5f) * inv));
+    }
+    std::memcpy(out + x, q, static_cast<std::size_t>(std::min(kBlock, w - x)));
   }
 }
+
+#if SWARMTRACK_X86_DISPATCH
+// The same three kernels with AVX-512 intrinsics, 32 pixels (16-bit lanes) at a time. They read the
+// scratch rows up to the next multiple of 32 pixels (within the padding to whole blocks); the caller's
+// images (grey, keep, out) are only touched through masked loads and stores.
+inline __mmask32 tail_mask(int n) { return n >= 32 ? ~__mmask32(0) : (__mmask32(1) << n) - 1; }
+
+SWARMTRACK_AVX512
+void edge_row_avx512(const std::uint8_t* g0, const std::uint8_t* g1, const std::uint8_t* g2, int w, std::int32_t limit,
+                     const std::uint8_t* keep, std::int16_t* s, std::int16_t* d, std::uint16_t* e) {
+  for (int x = 0; x < w; x += 32) {
+    const __mmask32 m = tail_mask(w - x);
+    const __m512i a = _mm512_cvtepu8_epi16(_mm256_maskz_loadu_epi8(m, g0 + x));
+    const __m512i b = _mm512_cvtepu8_epi16(_mm256_maskz_loadu_epi8(m, g1 + x));
+    const __m512i c = _mm512_cvtepu8_epi16(_mm256_maskz_loadu_epi8(m, g2 + x));
+    _mm512_mask_storeu_epi16(s + x + 1, m, _mm512_add_epi16(_mm512_add_epi16(a, c), _mm512_slli_epi16(b, 1)));
+    _mm512_mask_storeu_epi16(d + x + 1, m, _mm512_sub_epi16(c, a));
+  }
+  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
+  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  const __m512i lim = _mm512_set1_epi32(limit);
+  for (int x = 0; x < w; x += 32) {
+    const __m512i gx = _mm512_sub_epi16(_mm512_loadu_si512(s + x + 2), _mm512_loadu_si512(s + x));
+    const __m512i d1 = _mm512_loadu_si512(d + x + 1);
+    const __m512i gy = _mm512_add_epi16(_mm512_add_epi16(_mm512_loadu_si512(d + x), _mm512_loadu_si512(d + x + 2)),
+                                        _mm512_add_epi16(d1, d1));
+    // gx^2 + gy^2 of interleaved (gx, gy) pairs; packing the two halves back restores the pixel order.
+    const __m512i lo = _mm512_unpacklo_epi16(gx, gy), hi = _mm512_unpackhi_epi16(gx, gy);
+    const __mmask16 elo = _mm512_cmpgt_epi32_mask(_mm512_madd_epi16(lo, lo), lim);
+    const __mmask16 ehi = _mm512_cmpgt_epi32_mask(_mm512_madd_epi16(hi, hi), lim);
+    __m512i edge = _mm512_packs_epi32(_mm512_movm_epi32(elo), _mm512_movm_epi32(ehi));
+    const __mmask32 m = tail_mask(w - x);
+    if (keep) edge = _mm512_maskz_mov_epi16(_mm256_test_epi8_mask(_mm256_maskz_loadu_epi8(m, keep + x),
+                                                                    _mm256_set1_epi8(-1)), edge);
+    _mm512_mask_storeu_epi16(e + x, m, edge);
+  }
+}
+
+// As hblur_row, but stores h - 2^13 (in [-2^13, 2^13]) so that vblur_row_avx512 can add two rows in 16
+// bits, and sets bit b of nonzero[] where block b (pixels 32b .. 32b + 31) of h is not all zero.
+SWARMTRACK_AVX512
+void hblur_row_avx512(const std::uint16_t* e, int w, const std::uint16_t* k, int ksize, std::uint16_t* h,
+                      std::uint64_t* nonzero) {
+  const __m512i bias = _mm512_set1_epi16(1 << 13);
+  for (int x = 0, b = 0; x < w; x += 32, ++b) {
+    __m512i acc = _mm512_and_si512(_mm512_set1_epi16(static_cast<short>(k[0])), _mm512_loadu_si512(e + x));
+    for (int j = 1; j < ksize; ++j)
+      acc = _mm512_add_epi16(acc, _mm512_and_si512(_mm512_set1_epi16(static_cast<short>(k[j])), _mm512_loadu_si512(e + x + j)));
+    const __mmask32 m = tail_mask(w - x);
+    if (b % 64 == 0) nonzero[b / 64] = 0;
+    nonzero[b / 64] |= static_cast<std::uint64_t>(_mm512_mask_test_epi16_mask(m, acc, acc) != 0) << (b % 64);
+    _mm512_mask_storeu_epi16(h + x, m, _mm512_sub_epi16(acc, bias));
+  }
+}
+
+// m = floor((255 a + 2^13 kc) / 2^14) as in vblur_row (with 255 a = 2^14 (a >> 6) + 256 (a & 63) - a), then
+// trunc((m + 0.5f) * fl(1 / kc)).
+SWARMTRACK_AVX512 inline __m512i scaled_avx512(__m512i a, __m512i line, __m512i half, __m512 inv) {
+  a = _mm512_min_epi32(a, line);
+  const __m512i low = _mm512_sub_epi32(_mm512_slli_epi32(_mm512_and_si512(a, _mm512_set1_epi32(63)), 8), a);
+  const __m512i m = _mm512_add_epi32(_mm512_srli_epi32(a, 6), _mm512_srai_epi32(_mm512_add_epi32(low, half), 14));
+  return _mm512_cvttps_epi32(_mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(m), _mm512_set1_ps(0.5f)), inv));
+}
+
+// Rows i and 2r - i of the window added, or the centre row alone.
+SWARMTRACK_AVX512 inline __m512i folded_rows_avx512(const std::uint16_t* const* rows, int i, int r, int x) {
+  const __m512i c = _mm512_loadu_si512(rows[i] + x);
+  return i < r ? _mm512_add_epi16(c, _mm512_loadu_si512(rows[2 * r - i] + x)) : c;
+}
+
+// Vertical sums of the biased rows of hblur_row_avx512. The Gaussian is symmetric, so rows j and 2r - j
+// are added first (16 bits: the bias keeps the sum in [-2^14, 2^14]); the r + 1 sums are then multiplied
+// and added two at a time with madd on pairs interleaved by unpack (16 x 16 -> 32 bits), and the bias
+// comes back as sum_j k[j] 2^13 = 2^27. Blocks whose rows are all zero (nonzero: the OR of their flags)
+// are zero. Then the scaling of vblur_row; packs restores the pixel order of the unpacked halves.
+SWARMTRACK_AVX512
+void vblur_row_avx512(const std::uint16_t* const* rows, const std::int32_t* k, int ksize, int w, std::int32_t kc,
+                      const std::uint64_t* nonzero, std::uint8_t* out) {
+  const int r = ksize / 2;
+  const __m512i line = _mm512_set1_epi32(kc << 14), half = _mm512_set1_epi32(kc << 13);
+  const __m512 inv = _mm512_set1_ps(1.0f / static_cast<float>(kc));
+  for (int x = 0, b = 0; x < w; x += 32, ++b) {
+    const __mmask32 m = tail_mask(w - x);
+    if (!(nonzero[b / 64] >> (b % 64) & 1)) {
+      _mm256_mask_storeu_epi8(out + x, m, _mm256_setzero_si256());
+      continue;
+    }
+    __m512i alo = _mm512_set1_epi32(1 << 27), ahi = alo;
+    for (int j = 0; j <= r; j += 2) {
+      const __m512i a = folded_rows_avx512(rows, j, r, x);
+      const __m512i b2 = j + 1 <= r ? folded_rows_avx512(rows, j + 1, r, x) : _mm512_setzero_si512();
+      const __m512i kk = _mm512_set1_epi32((j + 1 <= r ? k[j + 1] << 16 : 0) | k[j]);
+      alo = _mm512_add_epi32(alo, _mm512_madd_epi16(_mm512_unpacklo_epi16(a, b2), kk));
+      ahi = _mm512_add_epi32(ahi, _mm512_madd_epi16(_mm512_unpackhi_epi16(a, b2), kk));
+    }
+    const __m512i q = _mm512_packs_epi32(scaled_avx512(alo, line, half, inv), scaled_avx512(ahi, line, half, inv));
+    _mm256_mask_storeu_epi8(out + x, m, _mm512_cvtusepi16_epi8(q));
+  }
+}
+#endif
 
 void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std::int32_t limit,
                             const std::vector<std::int32_t>& k, const std::uint8_t* keep, std::uint8_t* out) {
   const int ksize = static_cast<int>(k.size()), r = ksize / 2, w = width, h = height;
   const int slots = std::min(ksize, h);  // every source row a window [y - r, y + r] (reflected) needs
-  std::vector<std::uint16_t> k16(k.begin(), k.end()), e(static_cast<std::size_t>(w) + 2 * r),
-      ring(static_cast<std::size_t>(slots) * w);
-  std::vector<std::int16_t> s(w + 2), d(w + 2);
-  std::vector<std::int32_t> acc(w);
+  const int stride = whole_blocks(w);
+  std::vector<std::uint16_t> k16(k.begin(), k.end()), e(static_cast<std::size_t>(stride) + 2 * r),
+      ring(static_cast<std::size_t>(slots) * stride);
+  std::vector<std::int16_t> s(stride + 2), d(stride + 2);
   std::vector<const std::uint16_t*> rows(ksize);
-  std::vector<int> pad(2 * r);  // reflect-101 sources of the r entries left and right of a row
+  std::vector<int> slot(ksize), pad(2 * r);  // reflect-101 sources of the r entries left and right of a row
   for (int i = 0; i < r; ++i) pad[i] = reflect101(-1 - i, w), pad[r + i] = reflect101(w + i, w);
+#if SWARMTRACK_X86_DISPATCH
+  const bool avx512 = cpu_has_avx512();
+#else
+  const bool avx512 = false;
+#endif
+  // AVX-512: per ring row one bit per 32-pixel block that is not all zero, and their OR over a window.
+  const int words = ((w + 31) / 32 + 63) / 64;
+  std::vector<std::uint64_t> nonzero(avx512 ? static_cast<std::size_t>(slots) * words : 0), window(words);
   auto source_row = [&](int y) {
-    const std::size_t row = static_cast<std::size_t>(y) * w;
-    edge_row(grey + static_cast<std::size_t>(reflect101(y - 1, h)) * w, grey + row,
-             grey + static_cast<std::size_t>(reflect101(y + 1, h)) * w, w, limit, keep ? keep + row : nullptr,
-             s.data(), d.data(), e.data() + r);
+    const std::uint8_t* g0 = grey + static_cast<std::size_t>(reflect101(y - 1, h)) * w;
+    const std::uint8_t* g1 = grey + static_cast<std::size_t>(y) * w;
+    const std::uint8_t* g2 = grey + static_cast<std::size_t>(reflect101(y + 1, h)) * w;
+    const std::uint8_t* keep_row = keep ? keep + static_cast<std::size_t>(y) * w : nullptr;
+    std::uint16_t* dst = ring.data() + static_cast<std::size_t>(y % slots) * stride;
+#if SWARMTRACK_X86_DISPATCH
+    if (avx512) {
+      edge_row_avx512(g0, g1, g2, w, limit, keep_row, s.data(), d.data(), e.data() + r);
+      for (int i = 0; i < r; ++i) e[r - 1 - i] = e[r + pad[i]], e[r + w + i] = e[r + pad[r + i]];
+      hblur_row_avx512(e.data(), w, k16.data(), ksize, dst, nonzero.data() + static_cast<std::size_t>(y % slots) * words);
+      return;
+    }
+#endif
+    edge_row(g0, g1, g2, w, limit, keep_row, s.data(), d.data(), e.data() + r);
     for (int i = 0; i < r; ++i) e[r - 1 - i] = e[r + pad[i]], e[r + w + i] = e[r + pad[r + i]];
-    hblur_row(e.data(), w, k16.data(), ksize, ring.data() + static_cast<std::size_t>(y % slots) * w);
+    hblur_row(e.data(), w, k16.data(), ksize, dst);
   };
   int next = 0;  // the ring holds source rows [next - slots, next)
   for (int y = 0; y < h; ++y) {
     for (; next <= std::min(h - 1, y + r); ++next) source_row(next);
-    for (int j = 0; j < ksize; ++j)
-      rows[j] = ring.data() + static_cast<std::size_t>(reflect101(y - r + j, h) % slots) * w;
-    vblur_row(rows.data(), k.data(), ksize, w, k[r], acc.data(), out + static_cast<std::size_t>(y) * w);
+    for (int j = 0; j < ksize; ++j) slot[j] = reflect101(y - r + j, h) % slots;
+    for (int j = 0; j < ksize; ++j) rows[j] = ring.data() + static_cast<std::size_t>(slot[j]) * stride;
+    std::uint8_t* dst = out + static_cast<std::size_t>(y) * w;
+#if SWARMTRACK_X86_DISPATCH
+    if (avx512) {
+      std::fill(window.begin(), window.end(), 0);
+      for (int j = 0; j < ksize; ++j)
+        for (int i = 0; i < words; ++i) window[i] |= nonzero[static_cast<std::size_t>(slot[j]) * words + i];
+      vblur_row_avx512(rows.data(), k.data(), ksize, w, k[r], window.data(), dst);
+      continue;
+    }
+#endif
+    vblur_row(rows.data(), k.data(), ksize, w, k[r], dst);
   }
 }
 
@@ -252,8 +415,9 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
                        const std::uint8_t* silhouette, std::uint8_t* out) {
   const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
   // The fast path's 16/32-bit bounds need non-negative weights (then each is at most 2^14) and a positive
-  // centre; only absurd ksize / sigma combinations (thousands of taps) break that.
-  if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0) {
+  // centre; only absurd ksize / sigma combinations (thousands of taps) break that. (The weights are always
+  // symmetric, which the fast path also uses.)
+  if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0 || !std::equal(k.begin(), k.end(), k.rbegin())) {
     edge_distance_map_general(grey, width, height, o, silhouette, out);
     return;
   }
