@@ -353,16 +353,35 @@ void vblur_row_avx512(const std::uint16_t* const* rows, const std::int32_t* k, i
 }
 #endif
 
+struct EdgeScratch {
+  std::vector<std::uint16_t> k16, e, ring;
+  std::vector<std::int16_t> s, d;
+  std::vector<const std::uint16_t*> rows;
+  std::vector<int> slot, pad;
+  std::vector<std::uint64_t> nonzero, window;
+};
+
 void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std::int32_t limit,
                             const std::vector<std::int32_t>& k, const std::uint8_t* keep, std::uint8_t* out) {
   const int ksize = static_cast<int>(k.size()), r = ksize / 2, w = width, h = height;
   const int slots = std::min(ksize, h);  // every source row a window [y - r, y + r] (reflected) needs
   const int stride = whole_blocks(w);
-  std::vector<std::uint16_t> k16(k.begin(), k.end()), e(static_cast<std::size_t>(stride) + 2 * r),
-      ring(static_cast<std::size_t>(slots) * stride);
-  std::vector<std::int16_t> s(stride + 2), d(stride + 2);
-  std::vector<const std::uint16_t*> rows(ksize);
-  std::vector<int> slot(ksize), pad(2 * r);  // reflect-101 sources of the r entries left and right of a row
+  // Scratch rows, kept per thread: nothing is allocated per frame (fresh large blocks cost page faults).
+  // Every element a kernel reads is written first, except padding lanes whose results are never used.
+  thread_local EdgeScratch scratch;
+  auto& k16 = scratch.k16;
+  auto& e = scratch.e;
+  auto& ring = scratch.ring;
+  auto& s = scratch.s;
+  auto& d = scratch.d;
+  auto& rows = scratch.rows;
+  auto& slot = scratch.slot;
+  auto& pad = scratch.pad;  // reflect-101 sources of the r entries left and right of a row
+  k16.assign(k.begin(), k.end());
+  e.resize(static_cast<std::size_t>(stride) + 2 * r);
+  ring.resize(static_cast<std::size_t>(slots) * stride);
+  s.resize(stride + 2), d.resize(stride + 2);
+  rows.resize(ksize), slot.resize(ksize), pad.resize(2 * r);
   for (int i = 0; i < r; ++i) pad[i] = reflect101(-1 - i, w), pad[r + i] = reflect101(w + i, w);
 #if SWARMTRACK_X86_DISPATCH
   const bool avx512 = cpu_has_avx512();
@@ -371,7 +390,9 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
 #endif
   // AVX-512: per ring row one bit per 32-pixel block that is not all zero, and their OR over a window.
   const int words = ((w + 31) / 32 + 63) / 64;
-  std::vector<std::uint64_t> nonzero(avx512 ? static_cast<std::size_t>(slots) * words : 0), window(words);
+  auto& nonzero = scratch.nonzero;
+  auto& window = scratch.window;
+  nonzero.resize(avx512 ? static_cast<std::size_t>(slots) * words : 0), window.resize(words);
   auto source_row = [&](int y) {
     const std::uint8_t* g0 = grey + static_cast<std::size_t>(reflect101(y - 1, h)) * w;
     const std::uint8_t* g1 = grey + static_cast<std::size_t>(y) * w;
@@ -689,6 +710,13 @@ const BackgroundModel& FeatureExtractor::background(int camera) const {
 
 Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
                                       const std::vector<const std::uint8_t*>& masks) const {
+  Observation obs;
+  extract(images, masks, obs);
+  return obs;
+}
+
+void FeatureExtractor::extract(const std::vector<ImageView>& images, const std::vector<const std::uint8_t*>& masks,
+                               Observation& obs) const {
   require(static_cast<int>(images.size()) == cameras(), "extract: need one image per camera");
   require(masks.size() == images.size(), "extract: need one mask entry per camera");
   for (int c = 0; c < cameras(); ++c) {
@@ -703,7 +731,6 @@ Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
               "extract: camera " + std::to_string(c) + ": image size or channels differ from its background frames");
     }
   }
-  Observation obs;
   obs.cameras.resize(images.size());
   // One task per camera: the maps of different cameras are independent.
   pool_->run(images.size(), [&](std::size_t begin, std::size_t end, int) {
@@ -718,16 +745,15 @@ Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
         mask_to_silhouette(masks[c], P, m.silhouette.data());
       else
         background_[c]->classify(im, m.silhouette.data());
-      std::unique_ptr<std::uint8_t[]> grey;  // a grey image is used as it is
+      thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
       if (im.channels == 3) {
-        grey.reset(new std::uint8_t[P]);
-        rgb_to_grey(im, grey.get());
+        grey.resize(P);
+        rgb_to_grey(im, grey.data());
       }
-      edge_distance_map(im.channels == 3 ? grey.get() : im.data, im.width, im.height, options_, m.silhouette.data(),
+      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
                         m.edge.data());
     }
   }, 1);
-  return obs;
 }
 
 }  // namespace swarmtrack

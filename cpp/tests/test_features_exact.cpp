@@ -173,3 +173,26 @@ TEST(FeaturesExact, ExtractMatchesDefinition) {
       ++case_id;
     }
 }
+
+TEST(FeaturesExact, ExtractIntoReusedObservation) {
+  std::mt19937 rng(3);
+  FeatureExtractor fx(2, FeatureOptions(), 2);
+  Observation reused;
+  for (int call = 0; call < 4; ++call) {  // sizes change between calls: the maps must follow
+    const int w = 5 + 17 * (call % 3), h = 3 + 11 * ((call + 1) % 3);
+    const std::vector<std::uint8_t> a = random_image(rng, w, h, 1, 0), b = random_image(rng, w, h, 3, 1);
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * h);
+    for (auto& v : mask) v = rng() % 2 ? 0 : 7;
+    const std::vector<ImageView> images = {{a.data(), w, h, 1}, {b.data(), w, h, 3}};
+    const std::vector<const std::uint8_t*> masks = {mask.data(), mask.data()};
+    fx.extract(images, masks, reused);
+    const Observation fresh = fx.extract(images, masks);
+    ASSERT_EQ(reused.cameras.size(), 2u);
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ(reused.cameras[c].width, w);
+      EXPECT_EQ(reused.cameras[c].height, h);
+      EXPECT_EQ(reused.cameras[c].edge, fresh.cameras[c].edge);
+      EXPECT_EQ(reused.cameras[c].silhouette, fresh.cameras[c].silhouette);
+    }
+  }
+}

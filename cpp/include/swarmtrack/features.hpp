@@ -93,6 +93,11 @@ class FeatureExtractor {
   // or nullptr to classify with the learned background model.
   Observation extract(const std::vector<ImageView>& images,
                       const std::vector<const std::uint8_t*>& masks) const;
+  // The same into an existing observation, reusing its maps' memory where the sizes match: a caller that
+  // recycles observations (e.g. two, alternating) allocates nothing per frame. Fresh 300 KB maps per frame
+  // cost page faults (glibc returns freed heap tops to the system), about as much as the extraction itself.
+  void extract(const std::vector<ImageView>& images, const std::vector<const std::uint8_t*>& masks,
+               Observation& out) const;
 
  private:
   FeatureOptions options_;
