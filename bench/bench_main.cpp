@@ -190,9 +190,12 @@ int main(int argc, char** argv) {
       const std::vector<const std::uint8_t*> no_masks(4, nullptr);
       std::vector<double> frame_s;
       double search_s = 0, total_s = 0;
+      const std::shared_ptr<Observation> recycled[2] = {std::make_shared<Observation>(), std::make_shared<Observation>()};
       for (int f = 0; f < frames; ++f) {
         const auto t0 = std::chrono::steady_clock::now();
-        auto o = std::make_shared<Observation>(fx.extract(images, no_masks));
+        // Two observations, alternating (the tracker holds the last one): no allocation per frame.
+        auto o = recycled[f % 2];
+        fx.extract(images, no_masks, *o);
         const Estimate e = t->step(o);
         const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         frame_s.push_back(dt);

@@ -44,12 +44,13 @@ def test_tracks_a_clean_walk(walk, name):
     estimates = runs[0][1]
     for est in estimates:
         assert est.evaluations <= 1000
+        assert 0 < est.computed_evaluations <= est.evaluations  # PSO copies of valid particles are not recomputed
         assert abs(est.weights.sum() - 1) < 1e-9 and np.all(est.weights >= 0)
         assert seq.body.is_valid(est.particles).all()  # the hard prior holds for every particle
     if name == "apf":
         assert all(len(e.betas) == 5 and np.allclose(e.survival_rates, 0.5, atol=1e-6) for e in estimates)
     if name in ("pf", "apf"):
-        assert all(e.evaluations == 1000 for e in estimates)
+        assert all(e.evaluations == e.computed_evaluations == 1000 for e in estimates)
     if name == "apsopf":  # early stop: fewer than the 20 iterations on average, never fewer than 5
         iterations = [e.iterations for e in estimates]
         assert 5 <= min(iterations) and np.mean(iterations) < 20

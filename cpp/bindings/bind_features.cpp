@@ -69,6 +69,7 @@ void bind_features(py::module_& m) {
   }
 
   py::class_<Observation, std::shared_ptr<Observation>>(m, "Observation", "One frame's feature maps, all cameras.")
+      .def(py::init<>(), "an empty observation, for FeatureExtractor.extract(..., out=...) to fill")
       .def(py::init([](const py::list& edges, const py::list& silhouettes) {
              if (edges.size() != silhouettes.size() || edges.empty())
                throw py::value_error("Observation: need one edge and one silhouette map per camera");
@@ -134,7 +135,8 @@ void bind_features(py::module_& m) {
         return py::dict(py::arg("means") = as(b.means(), {K, C, H, W}), py::arg("stds") = as(b.stds(), {K, C, H, W}),
                         py::arg("weights") = as(b.weights(), {K, H, W}));
       }, py::arg("camera"), "per-pixel mixture: means, stds (K, C, H, W), weights (K, H, W)")
-      .def("extract", [](const Extractor& e, const py::list& images, const py::object& masks) {
+      .def("extract", [](const Extractor& e, const py::list& images, const py::object& masks,
+                         std::shared_ptr<Observation> out) {
         const int C = e.core.cameras();
         if (static_cast<int>(images.size()) != C)
           throw py::value_error("images: expected " + std::to_string(C) + " images (one per camera), got " +
@@ -163,15 +165,16 @@ void bind_features(py::module_& m) {
         for (int c = 0; c < C; ++c)
           if (!mask_ptrs[c] && !e.core.has_background(c))
             throw py::value_error("camera " + std::to_string(c) + ": no background model learned and no mask given");
-        std::shared_ptr<Observation> obs;
+        std::shared_ptr<Observation> obs = out ? out : std::make_shared<Observation>();
         {
           py::gil_scoped_release release;
-          obs = std::make_shared<Observation>(e.core.extract(views, mask_ptrs));
+          e.core.extract(views, mask_ptrs, *obs);
         }
         return obs;
-      }, py::arg("images"), py::arg("masks") = py::none(),
+      }, py::arg("images"), py::arg("masks") = py::none(), py::arg("out") = py::none(),
          "images: one uint8 (H, W) or (H, W, 3) RGB array per camera; masks: None or per camera a uint8 mask "
-         "(non-zero = foreground) or None to use the learned background model");
+         "(non-zero = foreground) or None to use the learned background model; out: an Observation to "
+         "overwrite and return (reusing its memory; it must not be the one a likelihood is evaluating)");
 }
 
 }  // namespace swarmtrack::bindings

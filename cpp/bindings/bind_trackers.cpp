@@ -118,7 +118,9 @@ void bind_trackers(py::module_& m) {
       .def_property_readonly("mean_pose", [](const Estimate& e) { return vector_array(e.mean_pose); })
       .def_property_readonly("best_pose", [](const Estimate& e) { return vector_array(e.best_pose); })
       .def_readonly("best_log_likelihood", &Estimate::best_log_likelihood)
-      .def_readonly("evaluations", &Estimate::evaluations)
+      .def_readonly("evaluations", &Estimate::evaluations, "likelihood values the search used (its budget)")
+      .def_readonly("computed_evaluations", &Estimate::computed_evaluations,
+                    "of which computed; the rest were exact copies (a PSO particle replaced by a valid one)")
       .def_readonly("iterations", &Estimate::iterations)
       .def_readonly("betas", &Estimate::betas)
       .def_readonly("survival_rates", &Estimate::survival_rates)

@@ -97,9 +97,11 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
             tracker = st.make_tracker(name, lik, prior, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, search, total, iterations = [], 0.0, 0.0, []
-            for _ in range(frames):
+            recycled = [st.Observation(), st.Observation()]  # alternate: the tracker holds the last one
+            for f in range(frames):
                 t = time.perf_counter()
-                est = tracker.step(fx.extract(scene.images))  # images in memory -> features -> search
+                # images in memory -> features -> search
+                est = tracker.step(fx.extract(scene.images, out=recycled[f % 2]))
                 dt = time.perf_counter() - t
                 per_frame.append(dt)
                 total += dt

@@ -198,6 +198,7 @@ def _frame_record(seq, lik, est, t, feature_seconds):
         "error_mm": _nan_to_none(err_mean), "error_weighted_mm": _nan_to_none(err_w),
         "error_best_mm": _nan_to_none(err_best),
         "iterations": int(est.iterations), "evaluations": int(est.evaluations),
+        "computed_evaluations": int(est.computed_evaluations),
         "seconds": float(est.seconds), "likelihood_seconds": float(est.likelihood_seconds),
         "feature_seconds": float(feature_seconds), "ess": _nan_to_none(float(est.ess)),
         "loglik_best": _nan_to_none(float(getattr(est, "best_log_likelihood", np.max(logliks)))),
@@ -349,10 +350,11 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     records = list(done)
     bar = _progress_bar(progress, stop - start, 0, f"{algorithm} seed {seed}")
     wall = time.perf_counter()
+    recycled = [st.Observation(), st.Observation()]  # two, alternating: the tracker holds the last one
     try:
         for t in range(start, stop):
             t0 = time.perf_counter()
-            obs = seq.observation(t)
+            obs = seq.observation(t, out=recycled[t % 2])
             feature_seconds = time.perf_counter() - t0
             est = tracker.step(obs)
             rec = _frame_record(seq, lik, est, t, feature_seconds)

@@ -118,13 +118,14 @@ class Sequence:
             self._extractors[key] = fx
         return self._extractors[key]
 
-    def observation(self, t: int, options=None):
-        """The feature maps of frame t (a swarmtrack.Observation), all cameras."""
+    def observation(self, t: int, options=None, out=None):
+        """The feature maps of frame t (a swarmtrack.Observation), all cameras; out: an Observation to
+        overwrite (reusing its memory) instead of a new one."""
         images = [np.ascontiguousarray(im) for im in self.images(t)]
         masks = self.foreground_masks(t)
         if masks is not None:
             masks = [None if m is None else np.ascontiguousarray(m) for m in masks]
-        return self.feature_extractor(options).extract(images, masks)
+        return self.feature_extractor(options).extract(images, masks, out=out)
 
     @property
     def image_size(self):
