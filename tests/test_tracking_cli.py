@@ -76,11 +76,11 @@ def _interrupted(seq, after):
     calls = {"n": 0}
     original = seq.observation
 
-    def observation(t, options=None):
+    def observation(t, options=None, out=None):
         if calls["n"] >= after:
             raise _Stop()
         calls["n"] += 1
-        return original(t, options)
+        return original(t, options, out)
     s = dataclasses.replace(seq)
     s._extractors = seq._extractors
     s.observation = observation
