@@ -4,8 +4,10 @@
   occlusion  the likelihood with and without self-occlusion handling, for APF and APSOPF
   fig2       the paper's Fig. 2: log-likelihood of the ground truth against the best pose a long search
              (APSOPF, 20000 evaluations, started at the truth) finds, frame by frame
+  onestep    one frame's search started at the previous frame's truth (every 3rd frame, seeds 0-1):
+             mean-pose and best-pose errors, and how far the best pose's log-likelihood lies above the truth's
 
-  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--checks budget,occlusion,fig2] [--out DIR]
+  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--checks budget,occlusion,fig2,onestep] [--out DIR]
 
 Writes DIR/accuracy.json, DIR/fig2.png and prints Markdown tables. Mean errors are Eq. 9 (mm) over the
 tracked frames, averaged over seeds (± standard deviation over seeds).
@@ -110,6 +112,49 @@ def fig2_check(seq, out_dir, every=5, budget=20000):
             "mean_gap": float(np.mean(best - truth)), "mean_best_error_mm": float(np.mean(best_error))}
 
 
+ONESTEP_ROWS = (("APF, 1000 evaluations", "apf", {"budget": 1000}),
+                ("APF, 20000 evaluations", "apf", {"budget": 20000}),
+                ("APSOPF, 1000 evaluations, no early stop", "apsopf", {"budget": 1000, "early_stop": False}),
+                ("APSOPF, 20000 evaluations, no early stop", "apsopf", {"budget": 20000, "early_stop": False}))
+
+
+def onestep_check(seq, seeds=(0, 1), every=3):
+    """Search quality without accumulated error: each tracker starts at the truth of frame t-1 and
+    searches frame t once."""
+    import swarmtrack as st
+
+    body, gt = seq.body, seq.ground_truth
+    valid = body.is_valid(np.ascontiguousarray(gt.poses))
+    frames = [t for t in range(1, len(seq), every) if valid[t - 1]]
+    observations = {t: seq.observation(t) for t in frames}
+    lik = st.Likelihood(body, seq.cameras, st.LikelihoodOptions(threads=1))
+    rows = {}
+    for label, algorithm, options in ONESTEP_ROWS:
+        mean_err, best_err, gap = [], [], []
+        for s in seeds:
+            for t in frames:
+                tracker = st.make_tracker(algorithm, lik, seq.motion_prior, seed=1000 * s + t, **options)
+                tracker.initialise(np.ascontiguousarray(gt.poses[t - 1][None]))
+                est = tracker.step(observations[t])
+                pair = body.markers(np.ascontiguousarray(np.stack([est.mean_pose, est.best_pose])))
+                m, b = np.linalg.norm(pair - gt.markers[t], axis=-1).mean(-1)
+                truth = float(lik.evaluate(np.ascontiguousarray(gt.poses[t][None]))[0])
+                mean_err.append(m), best_err.append(b), gap.append(est.best_log_likelihood - truth)
+        rows[label] = {"mean_pose_mm": float(np.mean(mean_err)), "best_pose_mm": float(np.mean(best_err)),
+                       "best_minus_truth_loglik": float(np.mean(gap)),
+                       "fraction_best_above_truth": float(np.mean(np.array(gap) > 0)), "searches": len(gap)}
+    return rows
+
+
+def onestep_markdown(rows):
+    lines = ["| one step from the truth | mean-pose error (mm) | best-pose error (mm) | best - truth log-lik | best above truth |",
+             "|---|---:|---:|---:|---:|"]
+    for label, r in rows.items():
+        lines.append(f"| {label} | {r['mean_pose_mm']:.1f} | {r['best_pose_mm']:.1f} | "
+                     f"{r['best_minus_truth_loglik']:+.3f} | {100 * r['fraction_best_above_truth']:.0f}% |")
+    return "\n".join(lines)
+
+
 def markdown(rows):
     lines = ["| configuration | mean error (mm) | std over seeds | per seed | mean-pose error (mm) | seconds per run |",
              "|---|---:|---:|---|---:|---:|"]
@@ -147,6 +192,9 @@ def main():
         print(f"## Fig. 2\n\nbest pose found scores above the ground truth in {100 * f['fraction_best_above_truth']:.0f}% "
               f"of {len(f['frames'])} frames (mean gap {f['mean_gap']:+.3f}); those poses are "
               f"{f['mean_best_error_mm']:.1f} mm from the truth on average. Plot: {out / 'fig2.png'}\n")
+    if "onestep" in checks:
+        result["onestep"] = onestep_check(seq)
+        print("## One search step from the truth\n\n" + onestep_markdown(result["onestep"]) + "\n")
     (out / "accuracy.json").write_text(json.dumps(result, indent=1) + "\n")
 
 
