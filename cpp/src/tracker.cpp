@@ -127,19 +127,6 @@ void Tracker::account(const std::vector<double>& clock, long evaluations, long c
   out.computed_evaluations += computed;
 }
 
-namespace {
-// Normals 4b .. 4b + 3 of CounterRng::normals (the same Box-Muller on the same uniforms), so that a
-// draw can stop at the first parameter outside its limits.
-inline void normal_block(const std::array<double, 4>& u, double* z) {
-  constexpr double two_pi = 6.283185307179586;
-  for (int pair = 0; pair < 2; ++pair) {
-    const double r = std::sqrt(-2.0 * std::log(u[2 * pair]));
-    const double a = two_pi * u[2 * pair + 1];
-    z[2 * pair] = r * std::cos(a);
-    z[2 * pair + 1] = r * std::sin(a);
-  }
-}
-}  // namespace
 
 void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
                                   const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,

@@ -33,6 +33,21 @@ enum class Stream : std::uint32_t {
   kCrossover = 5,   // APF crossover decisions
 };
 
+// Box-Muller: two standard normals from two uniforms in (0, 1). The one definition every draw uses.
+inline void box_muller(double u1, double u2, double& z0, double& z1) {
+  constexpr double two_pi = 6.283185307179586;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  const double a = two_pi * u2;
+  z0 = r * std::cos(a);
+  z1 = r * std::sin(a);
+}
+
+// Normals 4b .. 4b + 3 from the four uniforms of block b.
+inline void normal_block(const std::array<double, 4>& u, double* z) {
+  box_muller(u[0], u[1], z[0], z[1]);
+  box_muller(u[2], u[3], z[2], z[3]);
+}
+
 class CounterRng {
  public:
   explicit CounterRng(std::uint64_t seed) : k0_(static_cast<std::uint32_t>(seed)), k1_(static_cast<std::uint32_t>(seed >> 32)) {}
@@ -55,16 +70,10 @@ class CounterRng {
   // n standard normals by Box-Muller on consecutive uniform pairs: block b gives normals 4b .. 4b + 3.
   void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                std::uint32_t attempt, double* out, int n) const {
-    constexpr double two_pi = 6.283185307179586;
     for (int b = 0; 4 * b < n; ++b) {
-      const auto u = uniforms(frame, particle, iteration, stream, attempt, static_cast<std::uint32_t>(b));
-      for (int pair = 0; pair < 2; ++pair) {
-        const double r = std::sqrt(-2.0 * std::log(u[2 * pair]));
-        const double a = two_pi * u[2 * pair + 1];
-        const int i = 4 * b + 2 * pair;
-        if (i < n) out[i] = r * std::cos(a);
-        if (i + 1 < n) out[i + 1] = r * std::sin(a);
-      }
+      double z[4];
+      normal_block(uniforms(frame, particle, iteration, stream, attempt, static_cast<std::uint32_t>(b)), z);
+      for (int i = 4 * b; i < n && i < 4 * b + 4; ++i) out[i] = z[i - 4 * b];
     }
   }
 

@@ -30,7 +30,6 @@ void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* p
   // 2k, 2k + 1) cost most of the update; a pair is left out (zero) when its normals only multiply zero
   // differences: r2 where x = pbest (the particle improved last iteration), r3 where x = gbest. Then
   // beta |r| (pbest - x) is +0 whatever r is, so v is the same bit for bit.
-  constexpr double two_pi = 6.283185307179586;
   auto needed = [&](int m) {
     if (m < kDof) return true;
     if (m < 2 * kDof) return !(pbest[m - kDof] == x[m - kDof]);
@@ -54,10 +53,7 @@ void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* p
         z[0] = z[1] = 0.0;
         continue;
       }
-      const double radius = std::sqrt(-2.0 * std::log(u[2 * pair]));  // as CounterRng::normals
-      const double a = two_pi * u[2 * pair + 1];
-      z[0] = radius * std::cos(a);
-      z[1] = radius * std::sin(a);
+      box_muller(u[2 * pair], u[2 * pair + 1], z[0], z[1]);
     }
   }
   const double beta = beta_;
