@@ -92,8 +92,7 @@ int main(int argc, char** argv) {
               ThreadPool::hardware_threads(), outline::kernel_level(), n, repeats);
   const int thread_counts[] = {1, 2};
   const bench::Scene scene = bench::make_scene(model);
-  std::vector<ImageView> images;
-  for (const auto& im : scene.images) images.push_back(bench::view(im));
+  const std::vector<ImageView> images = bench::views(scene);
   if (!trackers_only) {
   const RowMatrixXd poses = random_valid_poses(model, n, 1);
   std::vector<double> markers(static_cast<std::size_t>(n) * kMarkers * 3);
@@ -120,14 +119,13 @@ int main(int argc, char** argv) {
   double features_ms[2];
   std::shared_ptr<const Observation> obs;
   for (int k = 0; k < 2; ++k) {
-    FeatureExtractor fx(4, FeatureOptions(), thread_counts[k]);
-    for (int c = 0; c < 4; ++c) {
-      std::vector<ImageView> bg;
-      for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
-      fx.learn_background(c, bg);
-    }
+    const auto fx = bench::extractor(scene, thread_counts[k]);
     const std::vector<const std::uint8_t*> no_masks(4, nullptr);
-    features_ms[k] = 1e3 * median_seconds(repeats, [&] { obs = std::make_shared<Observation>(fx.extract(images, no_masks)); });
+    // Into two recycled observations, alternating, as a tracking loop does (no fresh maps per frame).
+    const std::shared_ptr<Observation> recycled[2] = {std::make_shared<Observation>(), std::make_shared<Observation>()};
+    int frame = 0;
+    features_ms[k] = 1e3 * median_seconds(repeats, [&] { fx->extract(images, no_masks, *recycled[++frame % 2]); });
+    obs = recycled[frame % 2];
   }
   const int n_lik = 1000;
   RowMatrixXd lik_poses(n_lik, kDof);
@@ -173,12 +171,7 @@ int main(int argc, char** argv) {
       LikelihoodOptions lo;
       lo.threads = thread_counts[th];
       auto lik = std::make_shared<Likelihood>(model, scene.cameras, lo);
-      FeatureExtractor fx(4, FeatureOptions(), thread_counts[th]);
-      for (int c = 0; c < 4; ++c) {
-        std::vector<ImageView> bg;
-        for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
-        fx.learn_background(c, bg);
-      }
+      const auto fx = bench::extractor(scene, thread_counts[th]);
       std::unique_ptr<Tracker> t;
       if (k == 0) t = std::make_unique<ParticleFilter>(lik, prior, PfOptions());
       if (k == 1) t = std::make_unique<AnnealedParticleFilter>(lik, prior, ApfOptions());
@@ -195,7 +188,7 @@ int main(int argc, char** argv) {
         const auto t0 = std::chrono::steady_clock::now();
         // Two observations, alternating (the tracker holds the last one): no allocation per frame.
         auto o = recycled[f % 2];
-        fx.extract(images, no_masks, *o);
+        fx->extract(images, no_masks, *o);
         const Estimate e = t->step(o);
         const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         frame_s.push_back(dt);

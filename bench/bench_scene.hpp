@@ -2,6 +2,7 @@
 // strokes over a textured, cluttered background, with noisy background frames.
 #pragma once
 
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
@@ -78,5 +79,29 @@ inline Scene make_scene(const BodyModel& model, int width = 644, int height = 48
 }
 
 inline ImageView view(const cv::Mat& m) { return {m.data, m.cols, m.rows, m.channels()}; }
+
+// A feature extractor that has learned the scene's backgrounds.
+inline std::unique_ptr<FeatureExtractor> extractor(const Scene& s, int threads = 1) {
+  auto fx = std::make_unique<FeatureExtractor>(static_cast<int>(s.cameras.size()), FeatureOptions(), threads);
+  for (std::size_t c = 0; c < s.cameras.size(); ++c) {
+    std::vector<ImageView> bg;
+    for (const auto& m : s.backgrounds[c]) bg.push_back(view(m));
+    fx->learn_background(static_cast<int>(c), bg);
+  }
+  return fx;
+}
+
+// The scene's images as views, one per camera.
+inline std::vector<ImageView> views(const Scene& s) {
+  std::vector<ImageView> images;
+  for (const auto& m : s.images) images.push_back(view(m));
+  return images;
+}
+
+// The features of the scene's frame.
+inline std::shared_ptr<Observation> observe(const Scene& s) {
+  return std::make_shared<Observation>(
+      extractor(s)->extract(views(s), std::vector<const std::uint8_t*>(s.cameras.size(), nullptr)));
+}
 
 }  // namespace swarmtrack::bench

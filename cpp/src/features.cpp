@@ -11,14 +11,6 @@
 #include "swarmtrack/simd.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
-#if SWARMTRACK_X86_DISPATCH
-// GCC 12's AVX-512 headers trip its own uninitialised-value warnings (_mm512_undefined_*).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-#endif
 
 namespace swarmtrack {
 namespace {
@@ -89,24 +81,15 @@ std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma) {
 namespace {
 
 // The original general path, for kernels the fast path cannot take (see edge_distance_map).
-void edge_distance_map_general(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
-                               const std::uint8_t* silhouette, std::uint8_t* out) {
+// limit: squared-gradient threshold; k: the quantised kernel; near: the dilated silhouette or empty.
+void edge_distance_map_general(const std::uint8_t* grey, int width, int height, std::int32_t limit,
+                               const std::vector<std::int32_t>& k, const cv::Mat& near, std::uint8_t* out) {
   const cv::Mat g(height, width, CV_8UC1, const_cast<std::uint8_t*>(grey));
   cv::Mat gx, gy;
   cv::Sobel(g, gx, CV_16S, 1, 0, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
   cv::Sobel(g, gy, CV_16S, 0, 1, 3, 1.0, 0.0, cv::BORDER_REFLECT_101);
-  // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2, in exact integers.
-  const double t2 = 16.0 * o.edge_threshold * o.edge_threshold;
-  const std::int32_t limit = t2 >= 2147483647.0 ? 2147483647 : static_cast<std::int32_t>(std::floor(t2));
-  cv::Mat near;
-  if (o.mask_edges_with_silhouette && silhouette) {
-    const cv::Mat s(height, width, CV_8UC1, const_cast<std::uint8_t*>(silhouette));
-    const int r = o.mask_dilation_px;
-    cv::dilate(s, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
-  }
   // Separable blur of the binary edge map with the quantised Gaussian, in integers, reflect-101 borders.
-  const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
-  const int r = o.blur_ksize / 2;
+  const int ksize = static_cast<int>(k.size()), r = ksize / 2;
   auto reflect = [](int i, int n) {
     if (n == 1) return 0;
     while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
@@ -126,7 +109,7 @@ void edge_distance_map_general(const std::uint8_t* grey, int width, int height, 
     for (int x = 1; x <= r; ++x) e[-x] = e[reflect(-x, width)], e[width - 1 + x] = e[reflect(width - 1 + x, width)];
     std::int32_t* h = rows.data() + static_cast<std::size_t>(y) * width;
     std::fill(h, h + width, 0);
-    for (int j = 0; j < o.blur_ksize; ++j) {  // tap-major: each pass is a contiguous, vectorisable loop
+    for (int j = 0; j < ksize; ++j) {  // tap-major: each pass is a contiguous, vectorisable loop
       const std::int32_t w = k[j];
       const std::uint8_t* src = e - r + j;
       for (int x = 0; x < width; ++x) h[x] += w * src[x];
@@ -137,7 +120,7 @@ void edge_distance_map_general(const std::uint8_t* grey, int width, int height, 
   std::vector<std::int32_t> acc(width);  // at most 2^14 * 2^14
   for (int y = 0; y < height; ++y) {
     std::fill(acc.begin(), acc.end(), 0);
-    for (int j = 0; j < o.blur_ksize; ++j) {
+    for (int j = 0; j < ksize; ++j) {
       const std::int32_t* h = rows.data() + static_cast<std::size_t>(reflect(y - r + j, height)) * width;
       const std::int32_t w = k[j];
       for (int x = 0; x < width; ++x) acc[x] += w * h[x];
@@ -435,13 +418,6 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
 void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
                        const std::uint8_t* silhouette, std::uint8_t* out) {
   const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
-  // The fast path's 16/32-bit bounds need non-negative weights (then each is at most 2^14) and a positive
-  // centre; only absurd ksize / sigma combinations (thousands of taps) break that. (The weights are always
-  // symmetric, which the fast path also uses.)
-  if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0 || !std::equal(k.begin(), k.end(), k.rbegin())) {
-    edge_distance_map_general(grey, width, height, o, silhouette, out);
-    return;
-  }
   // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2, in exact integers.
   const double t2 = 16.0 * o.edge_threshold * o.edge_threshold;
   const std::int32_t limit = t2 >= 2147483647.0 ? 2147483647 : static_cast<std::int32_t>(std::floor(t2));
@@ -451,7 +427,13 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
     const int r = o.mask_dilation_px;
     cv::dilate(s, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
   }
-  edge_distance_map_fast(grey, width, height, limit, k, near.empty() ? nullptr : near.ptr<std::uint8_t>(0), out);
+  // The fast path's 16/32-bit bounds need non-negative weights (then each is at most 2^14) and a positive
+  // centre; only absurd ksize / sigma combinations (thousands of taps) break that. (The weights are always
+  // symmetric, which the fast path also uses.)
+  if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0 || !std::equal(k.begin(), k.end(), k.rbegin()))
+    edge_distance_map_general(grey, width, height, limit, k, near, out);
+  else
+    edge_distance_map_fast(grey, width, height, limit, k, near.empty() ? nullptr : near.ptr<std::uint8_t>(0), out);
 }
 
 BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const FeatureOptions& o, ThreadPool& pool) {

@@ -2,15 +2,6 @@
 
 #include "swarmtrack/simd.hpp"
 
-#if SWARMTRACK_X86_DISPATCH
-// GCC 12's AVX-512 headers trip its own uninitialised-value warnings (_mm512_undefined_*).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-#endif
-
 namespace swarmtrack {
 namespace {
 

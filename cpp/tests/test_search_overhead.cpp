@@ -100,15 +100,7 @@ struct TrackRun {
 TrackRun track(const std::string& which, int threads, double wild) {
   const BodyModel model = BodyModel::default_model();
   static const bench::Scene scene = bench::make_scene(BodyModel::default_model(), 240, 180, 3);
-  FeatureExtractor fx(4, FeatureOptions(), 1);
-  std::vector<ImageView> images;
-  for (int c = 0; c < 4; ++c) {
-    std::vector<ImageView> bg;
-    for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
-    fx.learn_background(c, bg);
-    images.push_back(bench::view(scene.images[c]));
-  }
-  auto obs = std::make_shared<Observation>(fx.extract(images, std::vector<const std::uint8_t*>(4, nullptr)));
+  auto obs = bench::observe(scene);
   LikelihoodOptions lo;
   lo.threads = threads;
   TrackRun run;

@@ -47,15 +47,7 @@ namespace {
 std::vector<Estimate> track(int threads, std::uint64_t seed, const std::string& which) {
   const BodyModel model = BodyModel::default_model();
   static const bench::Scene scene = bench::make_scene(BodyModel::default_model(), 240, 180, 3);
-  FeatureExtractor fx(4, FeatureOptions(), 1);
-  std::vector<ImageView> images;
-  for (int c = 0; c < 4; ++c) {
-    std::vector<ImageView> bg;
-    for (const auto& m : scene.backgrounds[c]) bg.push_back(bench::view(m));
-    fx.learn_background(c, bg);
-    images.push_back(bench::view(scene.images[c]));
-  }
-  auto obs = std::make_shared<Observation>(fx.extract(images, std::vector<const std::uint8_t*>(4, nullptr)));
+  auto obs = bench::observe(scene);
   LikelihoodOptions lo;
   lo.threads = threads;
   auto lik = std::make_shared<Likelihood>(model, scene.cameras, lo);

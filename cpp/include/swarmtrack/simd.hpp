@@ -15,6 +15,15 @@
 #define SWARMTRACK_CLONES
 #endif
 
+#if SWARMTRACK_X86_DISPATCH
+// GCC 12's AVX-512 headers trip its own uninitialised-value warnings (_mm512_undefined_*).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+#endif
+
 namespace swarmtrack {
 
 // What the running CPU offers; the answers are fixed for the life of the process.
