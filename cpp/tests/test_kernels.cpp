@@ -12,6 +12,7 @@
 
 using namespace swarmtrack;
 
+#ifdef SWARMTRACK_OUTLINE_PER_LEVEL  // a build without per-level kernels has one variant only
 namespace {
 
 // Random limb frames 2-6 m in front of a camera with strong distortion, some limbs behind it.
@@ -79,6 +80,7 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
   }
   EXPECT_GT(usable, 500);  // the scenes exercise the projection, not only the rejection
 }
+#endif
 
 TEST(Kernels, SampleSumsMatchTheDirectSum) {
   std::mt19937_64 rng(9);
