@@ -5,7 +5,7 @@ DEBIAN_PACKAGES := libeigen3-dev libopencv-dev libgtest-dev
 BUILD_TOOLS := 'scikit-build-core>=0.10' 'pybind11>=2.12' 'cmake>=3.18' ninja
 JOBS ?= $(shell nproc)
 
-.PHONY: all demo test deps install cpp-test test-sanitize pytest bench clean
+.PHONY: all demo test deps install cpp-test test-sanitize test-tsan pytest bench clean
 
 all: install
 
@@ -35,10 +35,18 @@ test-sanitize: deps
 	cmake --build build-asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan --output-on-failure
 
+# The C++ tests under ThreadSanitizer (the pool and the parallel searches); without address-space
+# randomisation, which TSan's memory layout may not accept.
+test-tsan: deps
+	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF \
+	  -DSWARMTRACK_BENCH=OFF -DCMAKE_CXX_FLAGS=-fsanitize=thread -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
+	cmake --build build-tsan -j $(JOBS)
+	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_tests
+
 pytest: install
 	$(PYTHON) -m pytest -q
 
-test: install cpp-test test-sanitize pytest
+test: install cpp-test test-sanitize test-tsan pytest
 
 demo: install
 	$(PYTHON) -m swarmtrack.cli demo --out demo-out
@@ -47,4 +55,4 @@ bench: install
 	$(PYTHON) -m swarmtrack.cli bench --json bench.json
 
 clean:
-	rm -rf build build-cpp build-asan demo-out
+	rm -rf build build-cpp build-asan build-tsan demo-out

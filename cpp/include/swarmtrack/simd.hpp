@@ -7,7 +7,11 @@
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
 #define SWARMTRACK_X86_DISPATCH 1
+#ifdef __SANITIZE_THREAD__  // ThreadSanitizer crashes in ifunc resolvers that run before it starts
+#define SWARMTRACK_CLONES
+#else
 #define SWARMTRACK_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
 #define SWARMTRACK_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,bmi2")))
 #define SWARMTRACK_AVX2 __attribute__((target("avx2,bmi2")))
 #else
