@@ -12,7 +12,6 @@
 namespace swarmtrack {
 namespace {
 
-
 // (1 - v / 255)^2 = (255 - v)^2 / 65025: summed as exact integers (any order gives the same sum),
 // divided once per camera.
 struct SquaredMissTable {

@@ -37,6 +37,9 @@ bool spin_until(Done done) {
   }
 }
 
+// `next` of a batch whose generation is announced but whose job is still being set up.
+constexpr std::uint32_t kClosed = std::numeric_limits<std::uint32_t>::max();
+
 constexpr std::uint64_t pack(std::uint32_t generation, std::uint32_t next) {
   return (std::uint64_t{generation} << 32) | next;
 }
@@ -69,9 +72,14 @@ void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
   std::uint64_t t = ticket_.load(std::memory_order_acquire);
   for (;;) {
     if (generation_of(t) != generation) return;  // a newer batch: this one is finished
-    // Valid for `generation`: a claim below succeeds only while this batch still has unclaimed items,
-    // and the caller does not set up the next batch before every claimed item is done.
-    const std::size_t n = n_.load(std::memory_order_relaxed), min_chunk = min_chunk_.load(std::memory_order_relaxed);
+    if (next_of(t) == kClosed) {  // announced, being set up: wait for it to open
+      cpu_relax();
+      t = ticket_.load(std::memory_order_acquire);
+      continue;
+    }
+    // n_ may already describe the next batch (the caller closes this one first, then sets n_ with
+    // release, read here with acquire): then the claim below fails, as the ticket has moved on.
+    const std::size_t n = n_.load(std::memory_order_acquire), min_chunk = min_chunk_.load(std::memory_order_relaxed);
     const std::size_t begin = next_of(t);
     if (begin >= n) return;
     const std::size_t left = n - begin;
@@ -120,7 +128,7 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
     fn(0, n, 0);
     return;
   }
-  constexpr std::size_t kMaxBatch = std::numeric_limits<std::uint32_t>::max();
+  constexpr std::size_t kMaxBatch = kClosed - 1;
   if (n > kMaxBatch) {  // indices are 32-bit in the ticket: run huge ranges as several batches
     for (std::size_t offset = 0; offset < n; offset += kMaxBatch) {
       const std::size_t m = std::min(kMaxBatch, n - offset);
@@ -129,16 +137,19 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
     return;
   }
   std::lock_guard<std::mutex> batch(run_mutex_);
+  // Close the finished batch before changing its description: a worker still holding that batch's
+  // last ticket could otherwise claim items of the next batch's n_ under the old generation.
+  const std::uint32_t generation = generation_of(ticket_.load(std::memory_order_relaxed)) + 1;
+  ticket_.store(pack(generation, kClosed));
   job_.store(&fn, std::memory_order_relaxed);
-  n_.store(n, std::memory_order_relaxed);
   min_chunk_.store(min_chunk, std::memory_order_relaxed);
   completed_.store(0, std::memory_order_relaxed);
+  n_.store(n, std::memory_order_release);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     error_ = nullptr;
   }
-  const std::uint32_t generation = generation_of(ticket_.load(std::memory_order_relaxed)) + 1;
-  ticket_.store(pack(generation, 0));  // publishes the job (sequentially consistent, see worker_loop)
+  ticket_.store(pack(generation, 0));  // opens and publishes the job (sequentially consistent, see worker_loop)
   if (sleeping_workers_.load() > 0) {
     std::lock_guard<std::mutex> lock(mutex_);
     wake_.notify_all();
