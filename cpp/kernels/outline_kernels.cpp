@@ -77,8 +77,8 @@ inline double fixed_step(double step) { return std::floor(step * kFixedOne + 0.5
 
 }  // namespace
 
-void outline(const Params& params, const Frames& __restrict F, Lanes& __restrict L) {
-  const Params p = params;  // a local copy cannot alias the lanes, so its values stay in registers
+// __restrict: the parameters, frames and lanes never alias, so values stay in registers.
+void outline(const Params& __restrict p, const Frames& __restrict F, Lanes& __restrict L) {
   for (int j = 0; j < kLanes; ++j) {
     // camera_from_limb = R_cam world_from_limb: columns X, Y, Z and origin t.
     double X[3], Y[3], Z[3], t[3];
