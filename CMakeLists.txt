@@ -29,6 +29,8 @@ target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cp
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
 # No errno from the maths library: lets sqrt vectorise (nothing reads errno).
 target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra -fno-math-errno)
+# The normal draws' loops vectorise only when selects may become blends, which changes no result.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/normals.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # x86-64-v2 (SSE4.2, every x86-64 CPU since about 2009) gives floor/ceil/round as single instructions;
 # hot loops add AVX2/AVX-512 variants chosen at run time (swarmtrack/simd.hpp); -march=native is an
 # option for a build that stays on its machine. Never FMA contraction, so results are the same on every

@@ -19,6 +19,19 @@ def test_philox_known_answers():
     assert ref.philox4x32_10(np.array([ctr]), (0xA4093822, 0x299F31D0))[0].tolist() == expect
 
 
+def test_normals_agree_to_the_bit():
+    # The core's vectorised Box-Muller (any ISA clone) and the reference's NumPy version of it.
+    streams = ref.Streams(0x1234_5678_9ABC)
+    word = (ref.STREAM["velocity"] << 24) | (2 << 16)
+    for particle in (0, 7, 49):
+        core = np.array(st._core.philox_normals([5, particle, 3, word], *streams.key, 24))
+        mine = streams.normals(5, [particle], 3, "velocity", 2, 96)[0]
+        assert core.view(np.uint64).tolist() == mine.view(np.uint64).tolist()
+    assert abs(core.mean()) < 0.5 and 0.5 < core.std() < 1.5  # normals, not noise around a constant
+    with pytest.raises(ValueError, match="blocks"):
+        st._core.philox_normals([0, 0, 0, 0], 0, 0, 33)
+
+
 @pytest.fixture(scope="module")
 def setup(body):
     scene = Scene(body, seed=4, n_cameras=3, width=240, height=180, n_background=4)
@@ -35,8 +48,8 @@ def setup(body):
                 loglik=lambda q: log_likelihood(q, body, scene.cameras, *maps), valid=body.is_valid)
 
 
-# Tolerance: the two sides share every random number and decision; they differ only by float64 rounding
-# (NumPy's log/cos against glibc's, summation order), about 1e-15 relative, amplified by 20 iterations.
+# Tolerance: the two sides share every random number (to the bit) and decision; they differ only by
+# float64 rounding in the likelihood and the sums, about 1e-15 relative, amplified by 20 iterations.
 TOL = 1e-7
 
 

@@ -159,6 +159,14 @@ void bind_trackers(py::module_& m) {
   m.def("philox4x32_10", [](std::array<std::uint32_t, 4> c, std::uint32_t k0, std::uint32_t k1) {
     return philox4x32_10(c, k0, k1);
   }, py::arg("counter"), py::arg("k0"), py::arg("k1"), "the raw counter-based generator, for cross-checks");
+  m.def("philox_normals", [](std::array<std::uint32_t, 4> c, std::uint32_t k0, std::uint32_t k1, int blocks) {
+    if (blocks < 1 || blocks > kMaxNormalBlocks)
+      throw std::invalid_argument("blocks must be in [1, " + std::to_string(kMaxNormalBlocks) + "]");
+    std::vector<double> z(4 * static_cast<std::size_t>(blocks));
+    philox_normals(k0, k1, c[0], c[1], c[2], c[3], blocks, z.data());
+    return z;
+  }, py::arg("counter"), py::arg("k0"), py::arg("k1"), py::arg("blocks"),
+     "the standard normals of blocks 0 .. blocks - 1 (block index in counter[3]'s low 16 bits), for cross-checks");
 }
 
 }  // namespace swarmtrack::bindings

@@ -139,7 +139,7 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
   std::vector<double> clock = pass_clock();
   likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
     Workspace ws;
-    double parent[kDof], z[4];
+    double parent[kDof], z[kDof];
     double seconds = 0;
     for (std::size_t i = begin; i < end; ++i) {
       const int p = static_cast<int>(i);
@@ -148,17 +148,12 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
       double* q = out.row(p).data();
       bool ok = false;
       for (int attempt = 0; attempt <= common_.max_redraws && !ok; ++attempt) {
-        // A draw outside the joint limits is rejected as soon as one parameter leaves them: its
-        // remaining normals are never used.
+        rng_.normals(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
+                     static_cast<std::uint32_t>(attempt), z, kDof);
         bool inside = true;
-        for (int b = 0; 4 * b < kDof && inside; ++b) {
-          normal_block(rng_.uniforms(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
-                                     static_cast<std::uint32_t>(attempt), static_cast<std::uint32_t>(b)),
-                       z);
-          for (int d = 4 * b; d < std::min(kDof, 4 * b + 4); ++d) {
-            q[d] = parent[d] + shift[d] + scale[d] * z[d - 4 * b];
-            inside = inside && q[d] >= limits.lower[d] && q[d] <= limits.upper[d];
-          }
+        for (int d = 0; d < kDof; ++d) {
+          q[d] = parent[d] + shift[d] + scale[d] * z[d];
+          inside = inside && q[d] >= limits.lower[d] && q[d] <= limits.upper[d];
         }
         ok = inside && valid_and_score(q, ws, loglik[p], seconds);
       }

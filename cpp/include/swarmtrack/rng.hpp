@@ -4,9 +4,11 @@
 // reproduce them exactly.
 #pragma once
 
+#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
+
+#include "swarmtrack/normals.hpp"
 
 namespace swarmtrack {
 
@@ -33,21 +35,6 @@ enum class Stream : std::uint32_t {
   kCrossover = 5,   // APF crossover decisions
 };
 
-// Box-Muller: two standard normals from two uniforms in (0, 1). The one definition every draw uses.
-inline void box_muller(double u1, double u2, double& z0, double& z1) {
-  constexpr double two_pi = 6.283185307179586;
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  const double a = two_pi * u2;
-  z0 = r * std::cos(a);
-  z1 = r * std::sin(a);
-}
-
-// Normals 4b .. 4b + 3 from the four uniforms of block b.
-inline void normal_block(const std::array<double, 4>& u, double* z) {
-  box_muller(u[0], u[1], z[0], z[1]);
-  box_muller(u[2], u[3], z[2], z[3]);
-}
-
 class CounterRng {
  public:
   explicit CounterRng(std::uint64_t seed) : k0_(static_cast<std::uint32_t>(seed)), k1_(static_cast<std::uint32_t>(seed >> 32)) {}
@@ -55,9 +42,7 @@ class CounterRng {
   // Four uniforms in (0, 1) of block `block`.
   std::array<double, 4> uniforms(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                                  std::uint32_t attempt, std::uint32_t block) const {
-    const Philox4x32 x = philox4x32_10(
-        {frame, particle, iteration, (static_cast<std::uint32_t>(stream) << 24) | ((attempt & 0xFFu) << 16) | (block & 0xFFFFu)},
-        k0_, k1_);
+    const Philox4x32 x = philox4x32_10({frame, particle, iteration, word(stream, attempt, block)}, k0_, k1_);
     constexpr double scale = 1.0 / 4294967296.0;
     return {(x[0] + 0.5) * scale, (x[1] + 0.5) * scale, (x[2] + 0.5) * scale, (x[3] + 0.5) * scale};
   }
@@ -67,17 +52,19 @@ class CounterRng {
     return uniforms(frame, particle, iteration, stream, attempt, 0)[0];
   }
 
-  // n standard normals by Box-Muller on consecutive uniform pairs: block b gives normals 4b .. 4b + 3.
+  // n standard normals (normals.hpp): block b of the counters gives normals 4b .. 4b + 3.
   void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                std::uint32_t attempt, double* out, int n) const {
-    for (int b = 0; 4 * b < n; ++b) {
-      double z[4];
-      normal_block(uniforms(frame, particle, iteration, stream, attempt, static_cast<std::uint32_t>(b)), z);
-      for (int i = 4 * b; i < n && i < 4 * b + 4; ++i) out[i] = z[i - 4 * b];
-    }
+    double z[4 * kMaxNormalBlocks];
+    philox_normals(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, z);
+    std::copy_n(z, n, out);
   }
 
  private:
+  static std::uint32_t word(Stream stream, std::uint32_t attempt, std::uint32_t block) {
+    return (static_cast<std::uint32_t>(stream) << 24) | ((attempt & 0xFFu) << 16) | (block & 0xFFFFu);
+  }
+
   std::uint32_t k0_, k1_;
 };
 

@@ -25,37 +25,10 @@ void AnnealedPSO::prepare_velocity(int n) {
 
 void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
                                   double* v) const {
-  // r = r1 | r2 | r3, normals 0..92 of CounterRng::normals(frame, i, n + 1, kVelocity, 0, r, 93): every
-  // draw is keyed by the particle, so the thread count changes nothing. The Box-Muller pairs (normals
-  // 2k, 2k + 1) cost most of the update; a pair is left out (zero) when its normals only multiply zero
-  // differences: r2 where x = pbest (the particle improved last iteration), r3 where x = gbest. Then
-  // beta |r| (pbest - x) is +0 whatever r is, so v is the same bit for bit.
-  auto needed = [&](int m) {
-    if (m < kDof) return true;
-    if (m < 2 * kDof) return !(pbest[m - kDof] == x[m - kDof]);
-    if (m < 3 * kDof) return !(gbest[m - 2 * kDof] == x[m - 2 * kDof]);
-    return false;
-  };
-  double r[4 * ((3 * kDof + 3) / 4)];  // whole blocks of four
-  const std::uint32_t frame = static_cast<std::uint32_t>(frame_), particle = static_cast<std::uint32_t>(i),
-                      iteration = static_cast<std::uint32_t>(n + 1);
-  for (int b = 0; 4 * b < 3 * kDof; ++b) {
-    bool pair_needed[2];
-    for (int pair = 0; pair < 2; ++pair) pair_needed[pair] = needed(4 * b + 2 * pair) || needed(4 * b + 2 * pair + 1);
-    if (!pair_needed[0] && !pair_needed[1]) {
-      std::fill_n(r + 4 * b, 4, 0.0);
-      continue;
-    }
-    const auto u = rng_.uniforms(frame, particle, iteration, Stream::kVelocity, 0, static_cast<std::uint32_t>(b));
-    for (int pair = 0; pair < 2; ++pair) {
-      double* z = r + 4 * b + 2 * pair;
-      if (!pair_needed[pair]) {
-        z[0] = z[1] = 0.0;
-        continue;
-      }
-      box_muller(u[2 * pair], u[2 * pair + 1], z[0], z[1]);
-    }
-  }
+  // r = r1 | r2 | r3, one draw keyed by the particle, so the thread count changes nothing.
+  double r[3 * kDof];
+  rng_.normals(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
+               Stream::kVelocity, 0, r, 3 * kDof);
   const double beta = beta_;
   for (int d = 0; d < kDof; ++d)  // Eq. 4, no inertia
     v[d] = r[d] * P_[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) + beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);

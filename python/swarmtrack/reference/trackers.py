@@ -44,11 +44,56 @@ class Streams:
         """(len(particles), n) standard normals: Box-Muller on uniform pairs of consecutive blocks."""
         blocks = [self.uniforms(frame, particles, iteration, stream, attempt, b) for b in range((n + 3) // 4)]
         u = np.concatenate(blocks, axis=1)
-        r = np.sqrt(-2.0 * np.log(u[:, 0::2]))
-        a = 2 * np.pi * u[:, 1::2]
+        r = np.sqrt(-2.0 * unit_log(u[:, 0::2]))
+        c, s = cos_sin_turn(u[:, 1::2])
         z = np.empty_like(u)
-        z[:, 0::2], z[:, 1::2] = r * np.cos(a), r * np.sin(a)
+        z[:, 0::2], z[:, 1::2] = r * c, r * s
         return z[:, :n]
+
+
+# The core's log and cos/sin (cpp/src/normals.cpp, fdlibm's polynomials), operation for operation, so
+# that the normals agree to the bit.
+_LG = (6.666666666666735130e-01, 3.999999999940941908e-01, 2.857142874366239149e-01, 2.222219843214978396e-01,
+       1.818357216161805012e-01, 1.531383769920937332e-01, 1.479819860511658591e-01)
+_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
+_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+_TWO_PI_HI, _TWO_PI_LO = 6.2831878662109375, -2.5590313510230748e-06
+
+
+def unit_log(x):
+    """log x for normal x in (0, 1]."""
+    bits = np.asarray(x, dtype=np.float64).view(np.uint64)
+    m = ((bits & np.uint64(0x000FFFFFFFFFFFFF)) | np.uint64(0x3FF0000000000000)).view(np.float64)
+    exponent = ((bits >> np.uint64(52)).astype(np.int64) - 1023).astype(np.float64)
+    high = m > 1.4142135623730951
+    m = np.where(high, 0.5 * m, m)
+    k = np.where(high, exponent + 1.0, exponent)
+    f = m - 1.0
+    s = f / (2.0 + f)
+    z = s * s
+    w = z * z
+    r = z * (_LG[0] + w * (_LG[2] + w * (_LG[4] + w * _LG[6]))) + w * (_LG[1] + w * (_LG[3] + w * _LG[5]))
+    hfsq = 0.5 * f * f
+    return k * 6.93147180369123816490e-01 - ((hfsq - (s * (hfsq + r) + k * 1.90821492927058770002e-10)) - f)
+
+
+def cos_sin_turn(t):
+    """cos and sin of 2 pi t for t in [0, 1]."""
+    q = np.floor(4.0 * t + 0.5)
+    r = t - 0.25 * q
+    x = r * _TWO_PI_HI + r * _TWO_PI_LO
+    z = x * x
+    sin_x = x + (z * x) * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * _S[5])))))
+    hz = 0.5 * z
+    w = 1.0 - hz
+    cos_x = w + (((1.0 - w) - hz) + z * (z * (_C[0] + z * (_C[1] + z * (_C[2] + z * (_C[3] + z * (_C[4] + z * _C[5])))))))
+    quadrant = q - 4.0 * np.floor(0.25 * q)
+    odd = (quadrant == 1.0) | (quadrant == 3.0)
+    c = np.where((quadrant == 1.0) | (quadrant == 2.0), -1.0, 1.0) * np.where(odd, sin_x, cos_x)
+    s = np.where(quadrant >= 2.0, -1.0, 1.0) * np.where(odd, cos_x, sin_x)
+    return c, s
 
 
 def _replace_invalid(x, fallback, valid_fn, streams, frame, iteration):

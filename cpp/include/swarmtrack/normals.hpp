@@ -1,0 +1,22 @@
+// Standard normals from Philox4x32-10 blocks, many at a time: the one definition every normal draw uses.
+#pragma once
+
+#include <cstdint>
+
+namespace swarmtrack {
+
+// Counters of one draw: (frame, particle, iteration, stream | attempt | block); block b's four
+// uniforms (x + 0.5) / 2^32 become normals 4b .. 4b + 3 by Box-Muller on the pairs (u0, u1), (u2, u3):
+// z = sqrt(-2 log u_first) (cos, sin)(2 pi u_second).
+constexpr int kMaxNormalBlocks = 32;
+
+// out[0 .. 4 blocks): blocks 0 .. blocks - 1 of the counter (c0, c1, c2, c3) under key (k0, k1), with
+// the block index in the low 16 bits of c3 (which hold 0 on entry). blocks <= kMaxNormalBlocks.
+void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
+                    std::uint32_t c3, int blocks, double* out);
+
+// The log, cos and sin that philox_normals uses, one value at a time, for tests.
+double unit_log(double x);                        // x in (0, 1]
+void turn_cos_sin(double t, double& c, double& s);  // angle 2 pi t, t in [0, 1]
+
+}  // namespace swarmtrack
