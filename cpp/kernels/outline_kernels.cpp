@@ -1,6 +1,16 @@
 // Compiled once per instruction-set level with -DSWARMTRACK_ISA=<namespace> (see CMakeLists.txt).
 // Loops over lanes without branches or calls (selects and sqrt only), so each one vectorises whole.
+#include <algorithm>
 #include <cmath>
+
+#ifdef __AVX512F__  // the x86-64-v4 build: grid_lines uses AVX-512 permutes
+// GCC 12's AVX-512 headers trip its own uninitialised-value warnings (_mm512_undefined_*).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+#endif
 
 #include "swarmtrack/outline_kernels.hpp"
 
@@ -121,6 +131,17 @@ void outline(const Params& __restrict p, const Frames& __restrict F, Lanes& __re
 }
 
 namespace {
+// The 16.16 line of the grid column at s (0 to 1) across a limb with corners A0, A1 (bottom) and B0, B1
+// (top): from the bottom edge A0 -> A1 to the top edge B0 -> B1, inv_na = 1 / its sample count.
+inline void column_line(double s, double inv_na, double a0u, double a0v, double a1u, double a1v, double b0u,
+                        double b0v, double b1u, double b1v, double& u0, double& v0, double& du, double& dv) {
+  const double bu = a0u + s * (a1u - a0u), bv = a0v + s * (a1v - a0v);
+  const double tu = b0u + s * (b1u - b0u), tv = b0v + s * (b1v - b0v);
+  const double su = (tu - bu) * inv_na, sv = (tv - bv) * inv_na;
+  u0 = fixed_start(bu, su), v0 = fixed_start(bv, sv);
+  du = fixed_step(su), dv = fixed_step(sv);
+}
+
 // Restrict-qualified parameters (not pointers into one struct) let the compiler gather per-limb values.
 void column_lines(int count, const std::int32_t* __restrict limb, const std::int32_t* __restrict column,
                   const double* __restrict inv_nw, const double* __restrict inv_na, const double* __restrict a0u,
@@ -130,12 +151,8 @@ void column_lines(int count, const std::int32_t* __restrict limb, const std::int
                   double* __restrict dv) {
   for (int c = 0; c < count; ++c) {
     const int l = limb[c];
-    const double s = (column[c] + 0.5) * inv_nw[l];
-    const double bu = a0u[l] + s * (a1u[l] - a0u[l]), bv = a0v[l] + s * (a1v[l] - a0v[l]);
-    const double tu = b0u[l] + s * (b1u[l] - b0u[l]), tv = b0v[l] + s * (b1v[l] - b0v[l]);
-    const double su = (tu - bu) * inv_na[l], sv = (tv - bv) * inv_na[l];
-    u0[c] = fixed_start(bu, su), v0[c] = fixed_start(bv, sv);
-    du[c] = fixed_step(su), dv[c] = fixed_step(sv);
+    column_line((column[c] + 0.5) * inv_nw[l], inv_na[l], a0u[l], a0v[l], a1u[l], a1v[l], b0u[l], b0v[l], b1u[l],
+                b1v[l], u0[c], v0[c], du[c], dv[c]);
   }
 }
 }  // namespace
@@ -145,6 +162,129 @@ void column_lines(int count, const std::int32_t* __restrict limb, const std::int
 void columns(const Lanes& L, const Columns& C) {
   column_lines(C.count, C.limb, C.j, L.grid_inv_nw, L.grid_inv_na, L.u[0][0], L.v[0][0], L.u[0][1], L.v[0][1], L.u[1][0],
                L.v[1][0], L.u[1][1], L.v[1][1], C.u0, C.v0, C.du, C.dv);
+}
+
+namespace {
+// Per lane, its columns in groups of 8 (one or more vectors of doubles): the lane's values are broadcast.
+// A group past the grid's end repeats its last column in the spare slots (finite values, not copied out).
+int grid_lines_by_lane(const Lanes& __restrict L, int last, GridCursor& at, const LineSlots& out, int room) {
+  constexpr int kGroup = 8;
+  int count = 0, l = at.lane, j0 = at.j;  // locals: the stores through out cannot change them
+  for (; l < last; ++l, j0 = 0) {
+    if (L.ok[l] == 0.0 || L.grid_inside[l] == 0.0) continue;
+    const int nw = static_cast<int>(L.grid_nw[l]);
+    const auto na = static_cast<std::int32_t>(L.grid_na[l]);
+    const double inv_nw = L.grid_inv_nw[l], inv_na = L.grid_inv_na[l];
+    const double a0u = L.u[0][0][l], a0v = L.v[0][0][l], a1u = L.u[0][1][l], a1v = L.v[0][1][l];
+    const double b0u = L.u[1][0][l], b0v = L.v[1][0][l], b1u = L.u[1][1][l], b1v = L.v[1][1][l];
+    for (; j0 < nw; j0 += kGroup) {
+      const int take = std::min({kGroup, nw - j0, room - count});
+      if (take <= 0) {
+        at = {l, j0};
+        return count;
+      }
+      std::int32_t g[4][kGroup];
+#pragma GCC unroll 1  // left whole, the loop is vectorised; unrolled first, it stays scalar
+      for (int k = 0; k < kGroup; ++k) {
+        const int j = j0 + k < nw ? j0 + k : nw - 1;
+        double fu0, fv0, fdu, fdv;
+        column_line((j + 0.5) * inv_nw, inv_na, a0u, a0v, a1u, a1v, b0u, b0v, b1u, b1v, fu0, fv0, fdu, fdv);
+        // Inside the image (width and height below 2^15), the 16.16 values fit in 32 bits.
+        g[0][k] = static_cast<std::int32_t>(fu0), g[1][k] = static_cast<std::int32_t>(fv0);
+        g[2][k] = static_cast<std::int32_t>(fdu), g[3][k] = static_cast<std::int32_t>(fdv);
+      }
+      for (int k = 0; k < take; ++k)
+        out.u0[count + k] = g[0][k], out.v0[count + k] = g[1][k], out.du[count + k] = g[2][k],
+        out.dv[count + k] = g[3][k], out.n[count + k] = na;
+      count += take;
+      if (take < kGroup && j0 + take < nw) {  // out of room inside the group
+        at = {l, j0 + take};
+        return count;
+      }
+    }
+  }
+  at = {l, 0};
+  return count;
+}
+
+#ifdef __AVX512F__
+// AVX-512 (x86-64-v4): the columns of all lanes packed densely, 8 per vector, whatever each grid's width
+// (most have 2-4 columns, so one group per lane would leave most of the vector idle). Each column's lane
+// values are picked from registers holding up to 16 lanes (two-source permutes). The same operations in
+// the same order as column_line: bit-identical to the other levels.
+int grid_lines_packed(const Lanes& __restrict L, int last, GridCursor& at, const LineSlots& out, int room) {
+  constexpr int kMax = 256;  // columns per call
+  alignas(64) std::int32_t pair_lane[kMax + 16], pair_j[kMax + 16];
+  if (room > kMax) room = kMax;
+  const int first = at.lane;
+  int count = 0, l = at.lane, j0 = at.j;
+  const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  for (; l < last; ++l, j0 = 0) {
+    if (L.ok[l] == 0.0 || L.grid_inside[l] == 0.0) continue;
+    const int nw = static_cast<int>(L.grid_nw[l]);
+    for (; j0 < nw; j0 += 16) {
+      const int take = std::min({16, nw - j0, room - count});
+      if (take <= 0) goto full;
+      _mm512_storeu_si512(pair_lane + count, _mm512_set1_epi32(l - first));
+      _mm512_storeu_si512(pair_j + count, _mm512_add_epi32(iota, _mm512_set1_epi32(j0)));
+      count += take;
+      if (take < 16 && j0 + take < nw) {
+        j0 += take;
+        goto full;
+      }
+    }
+  }
+  j0 = 0;
+full:
+  at = {l, j0};
+  // Lanes first .. first + 15 (only those below last are ever picked).
+  const int lanes = last - first;
+  const __mmask8 m_lo = static_cast<__mmask8>(lanes >= 8 ? 0xFF : (1u << lanes) - 1);
+  const __mmask8 m_hi = static_cast<__mmask8>(lanes >= 16 ? 0xFF : lanes <= 8 ? 0 : (1u << (lanes - 8)) - 1);
+  struct Pair {
+    __m512d lo, hi;
+  };
+  auto load = [&](const double* p) { return Pair{_mm512_maskz_loadu_pd(m_lo, p + first), _mm512_maskz_loadu_pd(m_hi, p + first + 8)}; };
+  const Pair inv_nw = load(L.grid_inv_nw), inv_na = load(L.grid_inv_na), na = load(L.grid_na);
+  const Pair a0u = load(L.u[0][0]), a0v = load(L.v[0][0]), a1u = load(L.u[0][1]), a1v = load(L.v[0][1]);
+  const Pair b0u = load(L.u[1][0]), b0v = load(L.v[1][0]), b1u = load(L.u[1][1]), b1v = load(L.v[1][1]);
+  const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(kFixedOne);
+  constexpr int kFloor = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
+  auto fixed_start_v = [&](__m512d x, __m512d step) {  // fixed_start: floor((x + step / 2 + 1/2) 2^16)
+    return _mm512_roundscale_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(x, _mm512_mul_pd(half, step)), half), one), kFloor);
+  };
+  auto fixed_step_v = [&](__m512d step) {  // fixed_step: floor(step 2^16 + 1/2)
+    return _mm512_roundscale_pd(_mm512_add_pd(_mm512_mul_pd(step, one), half), kFloor);
+  };
+  for (int c = 0; c < count; c += 8) {
+    const __mmask8 m = static_cast<__mmask8>(count - c >= 8 ? 0xFF : (1u << (count - c)) - 1);
+    const __m512i idx = _mm512_cvtepi32_epi64(_mm256_load_si256(reinterpret_cast<const __m256i*>(pair_lane + c)));
+    auto pick = [&](const Pair& p) { return _mm512_permutex2var_pd(p.lo, idx, p.hi); };
+    const __m512d j = _mm512_cvtepi32_pd(_mm256_load_si256(reinterpret_cast<const __m256i*>(pair_j + c)));
+    const __m512d s = _mm512_mul_pd(_mm512_add_pd(j, half), pick(inv_nw));
+    const __m512d A0u = pick(a0u), A0v = pick(a0v), B0u = pick(b0u), B0v = pick(b0v);
+    const __m512d bu = _mm512_add_pd(A0u, _mm512_mul_pd(s, _mm512_sub_pd(pick(a1u), A0u)));
+    const __m512d bv = _mm512_add_pd(A0v, _mm512_mul_pd(s, _mm512_sub_pd(pick(a1v), A0v)));
+    const __m512d tu = _mm512_add_pd(B0u, _mm512_mul_pd(s, _mm512_sub_pd(pick(b1u), B0u)));
+    const __m512d tv = _mm512_add_pd(B0v, _mm512_mul_pd(s, _mm512_sub_pd(pick(b1v), B0v)));
+    const __m512d ina = pick(inv_na);
+    const __m512d su = _mm512_mul_pd(_mm512_sub_pd(tu, bu), ina), sv = _mm512_mul_pd(_mm512_sub_pd(tv, bv), ina);
+    _mm256_mask_storeu_epi32(out.u0 + c, m, _mm512_cvttpd_epi32(fixed_start_v(bu, su)));
+    _mm256_mask_storeu_epi32(out.v0 + c, m, _mm512_cvttpd_epi32(fixed_start_v(bv, sv)));
+    _mm256_mask_storeu_epi32(out.du + c, m, _mm512_cvttpd_epi32(fixed_step_v(su)));
+    _mm256_mask_storeu_epi32(out.dv + c, m, _mm512_cvttpd_epi32(fixed_step_v(sv)));
+    _mm256_mask_storeu_epi32(out.n + c, m, _mm512_cvttpd_epi32(pick(na)));
+  }
+  return count;
+}
+#endif
+}  // namespace
+
+int grid_lines(const Lanes& L, int last, GridCursor& at, const LineSlots& out, int room) {
+#ifdef __AVX512F__
+  if (last - at.lane <= 16) return grid_lines_packed(L, last, at, out, room);
+#endif
+  return grid_lines_by_lane(L, last, at, out, room);
 }
 
 }  // namespace swarmtrack::outline::SWARMTRACK_ISA

@@ -112,6 +112,72 @@ inline bool inside_quad(const LimbView& q, double u, double v) {
   return pos == 4 || neg == 4;
 }
 
+// One camera's sample sums and counts.
+struct CameraSums {
+  std::uint64_t edge_sum = 0, sil_sum = 0;
+  long edge_n = 0, sil_n = 0;
+};
+
+// The camera's sums when every sample counts and none is recorded (the search's case): lines inside the
+// image are listed for the vector pass without looking at their samples, grid columns come from the
+// grid kernel a camera at a time; lines that leave the image take the checked per-sample path.
+CameraSums camera_sums(const outline::Lanes& L, const FeatureMaps& maps, bool use_edges, bool use_silhouettes) {
+  const int W = maps.width, H = maps.height;
+  CameraSums s;
+  SampleSums edge_batch(maps.edge.data(), W), sil_batch(maps.silhouette.data(), W);
+  bool any_grid_inside = false;
+  for (int l = 0; l < kLimbs; ++l) {
+    if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
+      s.edge_sum += 2 * kMissOutside, s.edge_n += 2, s.sil_sum += kMissOutside, s.sil_n += 1;
+      continue;
+    }
+    if (use_edges)
+      for (int side = 0; side < 2; ++side) {
+        const int n = static_cast<int>(L.edge_n[side][l]);
+        s.edge_n += n;
+        if (L.edge_inside[side][l] != 0.0) {  // inside the image (widths below 2^15): 32-bit positions suffice
+          edge_batch.add_line(static_cast<std::int32_t>(L.edge_u0[side][l]), static_cast<std::int32_t>(L.edge_v0[side][l]),
+                              static_cast<std::int32_t>(L.edge_du[side][l]), static_cast<std::int32_t>(L.edge_dv[side][l]), n);
+        } else {
+          const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
+                            static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
+          s.edge_sum += sum_line_checked(maps.edge.data(), W, H, f, n);
+        }
+      }
+    if (use_silhouettes) {
+      const int nw = static_cast<int>(L.grid_nw[l]), na = static_cast<int>(L.grid_na[l]);
+      s.sil_n += static_cast<long>(nw) * na;
+      if (L.grid_inside[l] != 0.0) {
+        any_grid_inside = true;
+        continue;
+      }
+      // A grid crossing the image border (rare): its columns one chunk at a time, checked per sample.
+      constexpr int kChunk = 64;
+      std::int32_t limb[kChunk], column[kChunk];
+      double fixed[4][kChunk];
+      for (int j0 = 0; j0 < nw; j0 += kChunk) {
+        const int count = std::min(kChunk, nw - j0);
+        for (int k = 0; k < count; ++k) limb[k] = l, column[k] = j0 + k;
+        outline::columns(L, {count, limb, column, fixed[0], fixed[1], fixed[2], fixed[3]});
+        for (int k = 0; k < count; ++k) {
+          const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
+                            static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
+          s.sil_sum += sum_line_checked(maps.silhouette.data(), W, H, f, na);
+        }
+      }
+    }
+  }
+  if (any_grid_inside) {
+    outline::GridCursor at;
+    while (at.lane < kLimbs) {
+      if (sil_batch.room() < 8) sil_batch.flush();
+      sil_batch.commit(outline::grid_lines(L, kLimbs, at, sil_batch.free_slots(), sil_batch.room()));
+    }
+  }
+  s.edge_sum += edge_batch.total(), s.sil_sum += sil_batch.total();
+  return s;
+}
+
 }  // namespace
 
 void LikelihoodOptions::validate() const {
@@ -208,6 +274,15 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     const outline::Params& params = outline_[c];
     outline::Lanes L;
     outline::outline(params, frames, L);
+    if (!occlusion && !Sink::kRecords) {
+      const CameraSums s = camera_sums(L, maps, options_.use_edges, options_.use_silhouettes);
+      const double we =
+          options_.use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (kMissScale * s.edge_n) : 0.0;
+      const double wsil =
+          options_.use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (kMissScale * s.sil_n) : 0.0;
+      total += we + wsil;
+      continue;
+    }
 
     LimbView views[kLimbs];  // only self-occlusion needs the outlines as quadrilaterals
     if (occlusion)
@@ -223,22 +298,11 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     const std::uint8_t* sil_map = maps.silhouette.data();
     std::uint64_t edge_sum = 0, sil_sum = 0;
     long edge_n = 0, sil_n = 0;
-    SampleSums edge_batch(edge_map, W), sil_batch(sil_map, W);  // lines inside the image, summed in batches
     // Adds the n samples of line f of limb l (edge line or silhouette column, both running from the limb's
-    // bottom end to its top end) to sum and count; only self-occlusion and recording need each position.
-    auto add_line = [&](bool edge, int l, const FixedLine& f, int n, bool checked, std::uint64_t& sum, long& count) {
+    // bottom end to its top end) to sum and count, position by position (self-occlusion and recording
+    // need each one).
+    auto add_line = [&](bool edge, int l, const FixedLine& f, int n, std::uint64_t& sum, long& count) {
       const std::uint8_t* map = edge ? edge_map : sil_map;
-      if (!occlusion && !Sink::kRecords) {
-        count += n;
-        if (checked) {
-          sum += sum_line_checked(map, W, H, f, n);
-        } else {  // inside the image (widths below 2^15): 32-bit positions suffice
-          (edge ? edge_batch : sil_batch)
-              .add_line(static_cast<std::int32_t>(f.u0), static_cast<std::int32_t>(f.v0),
-                        static_cast<std::int32_t>(f.du), static_cast<std::int32_t>(f.dv), n);
-        }
-        return;
-      }
       const double depth_a = L.depth[0][l], depth_b = L.depth[1][l];
       for (int k = 0; k < n; ++k) {
         const double u = fixed_u(f, k), v = fixed_v(f, k);
@@ -260,7 +324,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         const int l = column_limb[k];
         const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
                           static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
-        add_line(false, l, f, static_cast<int>(L.grid_na[l]), L.grid_inside[l] == 0.0, sil_sum, sil_n);
+        add_line(false, l, f, static_cast<int>(L.grid_na[l]), sil_sum, sil_n);
       }
       pending = 0;
     };
@@ -273,7 +337,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         for (int side = 0; side < 2; ++side) {
           const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
                             static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
-          add_line(true, l, f, static_cast<int>(L.edge_n[side][l]), L.edge_inside[side][l] == 0.0, edge_sum, edge_n);
+          add_line(true, l, f, static_cast<int>(L.edge_n[side][l]), edge_sum, edge_n);
         }
       if (options_.use_silhouettes)
         for (int j = 0, nw = static_cast<int>(L.grid_nw[l]); j < nw; ++j) {
@@ -282,7 +346,6 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         }
     }
     if (pending) add_columns();
-    edge_sum += edge_batch.total(), sil_sum += sil_batch.total();
     const double we = options_.use_edges && edge_n ? static_cast<double>(edge_sum) / (kMissScale * edge_n) : 0.0;
     const double wsil = options_.use_silhouettes && sil_n ? static_cast<double>(sil_sum) / (kMissScale * sil_n) : 0.0;
     sink.camera(c, we, wsil, static_cast<double>(edge_n), static_cast<double>(sil_n));

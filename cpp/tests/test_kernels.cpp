@@ -80,6 +80,53 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
   }
   EXPECT_GT(usable, 500);  // the scenes exercise the projection, not only the rejection
 }
+
+// grid_lines gives the columns of columns() as int32 lines, the same on every level, however its room
+// splits the work.
+TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
+  std::mt19937_64 rng(6);
+  using GridFn = int (*)(const outline::Lanes&, int, outline::GridCursor&, const LineSlots&, int);
+  std::vector<GridFn> levels = {outline::isa_v2::grid_lines};
+  if (cpu_x86_level() >= 3) levels.push_back(outline::isa_v3::grid_lines);
+  if (cpu_x86_level() >= 4) levels.push_back(outline::isa_v4::grid_lines);
+  int lines = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    outline::Params p;
+    outline::Frames F;
+    random_scene(rng, p, F);
+    if (trial % 3 == 1) p.inv_grid_step = 1 / 2.5;  // wider grids: more than 16 columns a limb
+    outline::Lanes L{};
+    outline::isa_v2::outline(p, F, L);
+    // The expected lines: columns() of every usable lane whose grid lies inside, in order.
+    std::vector<std::int32_t> want[5];
+    for (int l = 0; l < 10; ++l) {
+      if (L.ok[l] == 0 || L.grid_inside[l] == 0) continue;
+      const int nw = static_cast<int>(L.grid_nw[l]);
+      std::vector<std::int32_t> limb(nw, l), j(nw);
+      for (int k = 0; k < nw; ++k) j[k] = k;
+      std::vector<double> f(4 * nw);
+      outline::isa_v2::columns(L, {nw, limb.data(), j.data(), f.data(), f.data() + nw, f.data() + 2 * nw, f.data() + 3 * nw});
+      for (int k = 0; k < nw; ++k) {
+        for (int q = 0; q < 4; ++q) want[q].push_back(static_cast<std::int32_t>(f[q * nw + k]));
+        want[4].push_back(static_cast<std::int32_t>(L.grid_na[l]));
+      }
+    }
+    lines += static_cast<int>(want[0].size());
+    for (GridFn fn : levels)
+      for (int room : {256, 7, 1}) {
+        std::vector<std::int32_t> got[5];
+        outline::GridCursor at;
+        std::int32_t buf[5][256];
+        while (at.lane < 10) {
+          const int k = fn(L, 10, at, {buf[0], buf[1], buf[2], buf[3], buf[4]}, room);
+          ASSERT_GT(k, 0) << "trial " << trial << " room " << room;
+          for (int q = 0; q < 5; ++q) got[q].insert(got[q].end(), buf[q], buf[q] + k);
+        }
+        for (int q = 0; q < 5; ++q) ASSERT_EQ(want[q], got[q]) << "trial " << trial << " room " << room << " field " << q;
+      }
+  }
+  EXPECT_GT(lines, 2000);
+}
 #endif
 
 TEST(Kernels, SampleSumsMatchTheDirectSum) {

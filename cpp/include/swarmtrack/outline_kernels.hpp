@@ -10,6 +10,8 @@
 
 #include <cstdint>
 
+#include "swarmtrack/sample_sums.hpp"
+
 namespace swarmtrack::outline {
 
 constexpr int kLanes = 12;  // limbs rounded up to whole AVX2 vectors of doubles
@@ -49,10 +51,16 @@ struct Columns {
   double *u0 = nullptr, *v0 = nullptr, *du = nullptr, *dv = nullptr;
 };
 
-#define SWARMTRACK_OUTLINE_KERNELS(isa)                           \
-  namespace isa {                                                 \
-  void outline(const Params& p, const Frames& frames, Lanes& lanes); \
-  void columns(const Lanes& lanes, const Columns& columns);       \
+// Where grid_lines goes on: a lane and a column of its grid.
+struct GridCursor {
+  int lane = 0, j = 0;
+};
+
+#define SWARMTRACK_OUTLINE_KERNELS(isa)                                                      \
+  namespace isa {                                                                            \
+  void outline(const Params& p, const Frames& frames, Lanes& lanes);                         \
+  void columns(const Lanes& lanes, const Columns& columns);                                  \
+  int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room); \
   }
 SWARMTRACK_OUTLINE_KERNELS(isa_v2)
 SWARMTRACK_OUTLINE_KERNELS(isa_v3)
@@ -63,6 +71,12 @@ SWARMTRACK_OUTLINE_KERNELS(isa_portable)
 // The best variant this build has for the running CPU.
 void outline(const Params& p, const Frames& frames, Lanes& lanes);
 void columns(const Lanes& lanes, const Columns& columns);
+// The silhouette grid columns of the usable lanes from at.lane up to last whose grid lies inside the image
+// (grid_inside), as the same 16.16 lines columns() gives, converted to int32, with grid_na samples each:
+// from column at.j of lane at.lane on, in order, as many as fit in room (in whole groups of up to 8
+// columns of one lane); at moves past them. Returns how many were written. One call per camera and map
+// pass instead of a call per column: most grids have only 2-4 columns.
+int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room);
 // Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
 const char* kernel_level();
 

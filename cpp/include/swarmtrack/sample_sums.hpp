@@ -1,51 +1,61 @@
 // Sums of (255 - v)^2 over many sample points of one uint8 map: the inner loop of the likelihood.
 //
-// Sample lines (16.16 fixed-point start and step, lying inside the image) are turned into pixel indices
-// in a buffer, and the buffer is summed in one pass; with AVX-512 both passes run 16 samples at a time
-// (the sum with gathers). The sums are exact integers, so every variant gives the same result.
+// Sample lines (16.16 fixed-point start and step and a sample count, lying inside the image) are listed
+// (structure of arrays) and the list is summed in one pass. With AVX-512 each of 16 lanes walks one line,
+// a sample per iteration, and the lanes gather their pixels together; a lane whose line has ended takes
+// the next line of the list (an expanding load), so the gathers stay full however short the lines are
+// (edge lines have ~15 samples, silhouette grid columns ~8) and no index buffer is written and read back.
+// The sums are exact integers, so every variant and every order gives the same result.
 #pragma once
 
 #include <cstdint>
 
 namespace swarmtrack {
 
+// Where a writer of many lines puts them: count entries from these pointers on.
+struct LineSlots {
+  std::int32_t *u0, *v0, *du, *dv, *n;
+};
+
 class SampleSums {
  public:
-  static constexpr int kCapacity = 4096;  // indices buffered before a pass over the map
+  static constexpr int kCapacity = 256;  // lines listed before a pass over the map
 
-  // vectorised = false: the portable scalar loops whatever the CPU (for tests).
+  // vectorised = false: the portable scalar loop whatever the CPU (for tests).
   SampleSums(const std::uint8_t* map, int width, bool vectorised = true);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 
   // Adds n samples at pixel (U_k >> 16, V_k >> 16), U_k = u0 + k du, V_k = v0 + k dv, all inside the map.
   void add_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n) {
-    if (n <= 0) return;
-    if (n > kCapacity) return add_long_line(u0, v0, du, dv, n);
-    if (size_ + n > kCapacity) flush();
-    write_(index_ + size_, u0, v0, du, dv, n, width_);
-    size_ += n;
+    if (n <= 0) return;  // the vector pass relies on every listed line having samples
+    if (count_ == kCapacity) flush();
+    u0_[count_] = u0, v0_[count_] = v0, du_[count_] = du, dv_[count_] = dv, n_[count_] = n;
+    ++count_;
   }
+  // For writers of many lines at once (the silhouette grids): room() lines fit at free_slots(); after
+  // writing k of them (each with n >= 1), commit(k). flush() makes all the room.
+  int room() const { return kCapacity - count_; }
+  LineSlots free_slots() { return {u0_ + count_, v0_ + count_, du_ + count_, dv_ + count_, n_ + count_}; }
+  void commit(int k) { count_ += k; }
+  void flush();
   // The sum over every sample added so far.
   std::uint64_t total() {
     flush();
     return sum_;
   }
 
- private:
-  void flush();
-  void add_long_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n);
+  // The pass over a list of count lines (each with n >= 1 samples); the best variant for the CPU.
+  using SumFn = std::uint64_t (*)(const std::uint8_t* map, int width, const std::int32_t* u0, const std::int32_t* v0,
+                                  const std::int32_t* du, const std::int32_t* dv, const std::int32_t* n, int count);
 
-  using WriteFn = void (*)(std::int32_t*, std::int32_t, std::int32_t, std::int32_t, std::int32_t, int, int);
-  using SumFn = std::uint64_t (*)(const std::uint8_t*, const std::int32_t*, int);
+ private:
   const std::uint8_t* map_;
   int width_;
-  WriteFn write_;  // the best variant for the CPU
   SumFn sum_fn_;
-  int size_ = 0;
+  int count_ = 0;
   std::uint64_t sum_ = 0;
-  // 16 spare slots: the vector path writes whole groups of 16 past the last sample.
-  alignas(64) std::int32_t index_[kCapacity + 16];
+  alignas(64) std::int32_t u0_[kCapacity], v0_[kCapacity], du_[kCapacity], dv_[kCapacity], n_[kCapacity];
 };
 
 }  // namespace swarmtrack
