@@ -24,19 +24,19 @@ namespace {
 constexpr double kMinDepth = 1.0;  // Camera::kMinDepth: nearer points count as behind the camera
 constexpr double kFixedOne = 65536.0;
 
-// Pixel of camera-frame point (X, Y, Z) under the plumb-bob model; ok becomes 0 when the point is behind
-// the camera or where the lens model folds back.
+// Pixel of camera-frame point (X, Y, Z) under lane j's plumb-bob model; ok becomes 0 when the point is
+// behind the camera or where the lens model folds back.
 // iz: 1 / Z (1 when Z is below kMinDepth).
-inline void project(const Params& p, double X, double Y, double Z, double iz, double& u, double& v, double& ok) {
+inline void project(const Params& p, int j, double X, double Y, double Z, double iz, double& u, double& v, double& ok) {
   const double x = X * iz, y = Y * iz;
   const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
-  const double xd = x * radial + 2 * p.p1 * x * y + p.p2 * (r2 + 2 * x * x);
-  const double yd = y * radial + p.p1 * (r2 + 2 * y * y) + 2 * p.p2 * x * y;
-  u = p.fx * (xd + p.alpha * yd) + p.cx;
-  v = p.fy * yd + p.cy;
+  const double radial = 1 + r2 * (p.k1[j] + r2 * (p.k2[j] + r2 * p.k3[j]));
+  const double xd = x * radial + 2 * p.p1[j] * x * y + p.p2[j] * (r2 + 2 * x * x);
+  const double yd = y * radial + p.p1[j] * (r2 + 2 * y * y) + 2 * p.p2[j] * x * y;
+  u = p.fx[j] * (xd + p.alpha[j] * yd) + p.cx[j];
+  v = p.fy[j] * yd + p.cy[j];
   ok = Z >= kMinDepth ? ok : 0.0;
-  ok = r2 <= p.max_r2 ? ok : 0.0;
+  ok = r2 <= p.max_r2[j] ? ok : 0.0;
 }
 
 // The contour points of lane j's end ellipse at distance s along the axis, semi-axes a and b; X, Y, Z, t:
@@ -59,8 +59,8 @@ inline void contour_end(const Params& p, const double* X, const double* Y, const
   const double z0 = cz + oz, z1 = cz - oz;
   const double s0 = z0 >= kMinDepth ? z0 : 1.0, s1 = z1 >= kMinDepth ? z1 : 1.0;
   const double inv01 = 1.0 / (s0 * s1);
-  project(p, cx + ox, cy + oy, z0, s1 * inv01, L.u[e][0][j], L.v[e][0][j], ok);
-  project(p, cx - ox, cy - oy, z1, s0 * inv01, L.u[e][1][j], L.v[e][1][j], ok);
+  project(p, j, cx + ox, cy + oy, z0, s1 * inv01, L.u[e][0][j], L.v[e][0][j], ok);
+  project(p, j, cx - ox, cy - oy, z1, s0 * inv01, L.u[e][1][j], L.v[e][1][j], ok);
   L.depth[e][j] = cz;
 }
 
@@ -70,14 +70,14 @@ inline double capped_count(double length, double inv_step, double cap) {
   return n < 1 ? 1.0 : (n > cap ? cap : n);
 }
 
-// Inside the image with a margin for the fixed-point steps: a line between two such points needs no
+// Inside lane j's image with a margin for the fixed-point steps: a line between two such points needs no
 // per-sample bounds check. 1 or 0.
-inline double inside(const Params& p, double u, double v) {
+inline double inside(const Params& p, int j, double u, double v) {
   constexpr double margin = 0.01;
   double in = u >= -0.5 + margin ? 1.0 : 0.0;
   in = v >= -0.5 + margin ? in : 0.0;
-  in = u < p.width - 0.5 - margin ? in : 0.0;
-  return v < p.height - 0.5 - margin ? in : 0.0;
+  in = u < p.width[j] - 0.5 - margin ? in : 0.0;
+  return v < p.height[j] - 0.5 - margin ? in : 0.0;
 }
 
 // 16.16 fixed point of the first sample (the centre of the first step) and of the step, as integral
@@ -89,42 +89,43 @@ inline double fixed_step(double step) { return std::floor(step * kFixedOne + 0.5
 
 // __restrict: the parameters, frames and lanes never alias, so values stay in registers.
 void outline(const Params& __restrict p, const Frames& __restrict F, Lanes& __restrict L) {
-  for (int j = 0; j < kLanes; ++j) {
+  const int lanes = p.lanes / kLaneGroup * kLaneGroup;  // a whole number of vectors: no scalar epilogue
+  for (int j = 0; j < lanes; ++j) {
     // camera_from_limb = R_cam world_from_limb: columns X, Y, Z and origin t.
     double X[3], Y[3], Z[3], t[3];
     for (int r = 0; r < 3; ++r) {
-      const double r0 = p.R[3 * r], r1 = p.R[3 * r + 1], r2 = p.R[3 * r + 2];
+      const double r0 = p.R[3 * r][j], r1 = p.R[3 * r + 1][j], r2 = p.R[3 * r + 2][j];
       X[r] = r0 * F.R[0][j] + r1 * F.R[3][j] + r2 * F.R[6][j];
       Y[r] = r0 * F.R[1][j] + r1 * F.R[4][j] + r2 * F.R[7][j];
       Z[r] = r0 * F.R[2][j] + r1 * F.R[5][j] + r2 * F.R[8][j];
-      t[r] = r0 * F.t[0][j] + r1 * F.t[1][j] + r2 * F.t[2][j] + p.T[r];
+      t[r] = r0 * F.t[0][j] + r1 * F.t[1][j] + r2 * F.t[2][j] + p.T[r][j];
     }
     double ok = 1.0;
     contour_end(p, X, Y, Z, t, L, j, 0, 0.0, p.a0[j], p.b0[j], ok);
     contour_end(p, X, Y, Z, t, L, j, 1, p.length[j], p.a1[j], p.b1[j], ok);
     L.ok[j] = ok;
   }
-  for (int j = 0; j < kLanes; ++j) {
+  for (int j = 0; j < lanes; ++j) {
     for (int side = 0; side < 2; ++side) {  // from the bottom contour point to the top one
       const double u0 = L.u[0][side][j], v0 = L.v[0][side][j], u1 = L.u[1][side][j], v1 = L.v[1][side][j];
       const double du = u1 - u0, dv = v1 - v0;
-      const double n = capped_count(std::sqrt(du * du + dv * dv), p.inv_edge_step, p.cap);
+      const double n = capped_count(std::sqrt(du * du + dv * dv), p.inv_edge_step[j], p.cap[j]);
       const double inv_n = 1.0 / n;
       const double su = du * inv_n, sv = dv * inv_n;
       L.edge_n[side][j] = n;
       L.edge_u0[side][j] = fixed_start(u0, su), L.edge_v0[side][j] = fixed_start(v0, sv);
       L.edge_du[side][j] = fixed_step(su), L.edge_dv[side][j] = fixed_step(sv);
-      L.edge_inside[side][j] = inside(p, u0, v0) * inside(p, u1, v1);
+      L.edge_inside[side][j] = inside(p, j, u0, v0) * inside(p, j, u1, v1);
     }
   }
-  for (int j = 0; j < kLanes; ++j) {
+  for (int j = 0; j < lanes; ++j) {
     const double a0u = L.u[0][0][j], a0v = L.v[0][0][j], a1u = L.u[0][1][j], a1v = L.v[0][1][j];
     const double b0u = L.u[1][0][j], b0v = L.v[1][0][j], b1u = L.u[1][1][j], b1v = L.v[1][1][j];
     const double mu = 0.5 * (b0u + b1u - a0u - a1u), mv = 0.5 * (b0v + b1v - a0v - a1v);
     const double wa = std::sqrt((a0u - a1u) * (a0u - a1u) + (a0v - a1v) * (a0v - a1v));
     const double wb = std::sqrt((b0u - b1u) * (b0u - b1u) + (b0v - b1v) * (b0v - b1v));
-    const double na = capped_count(std::sqrt(mu * mu + mv * mv), p.inv_grid_step, p.cap);
-    const double nw = capped_count(0.5 * (wa + wb), p.inv_grid_step, p.cap);
+    const double na = capped_count(std::sqrt(mu * mu + mv * mv), p.inv_grid_step[j], p.cap[j]);
+    const double nw = capped_count(0.5 * (wa + wb), p.inv_grid_step[j], p.cap[j]);
     L.grid_na[j] = na, L.grid_nw[j] = nw, L.grid_inv_na[j] = 1.0 / na, L.grid_inv_nw[j] = 1.0 / nw;
     L.grid_inside[j] = L.edge_inside[0][j] * L.edge_inside[1][j];
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -74,6 +75,9 @@ inline std::uint64_t sum_line_checked(const std::uint8_t* map, int w, int h, con
 inline double fixed_u(const FixedLine& f, int k) { return (f.u0 + k * f.du) / kFixedOne - 0.5; }
 inline double fixed_v(const FixedLine& f, int k) { return (f.v0 + k * f.dv) / kFixedOne - 0.5; }
 
+// The kernels' lane of camera c's limb l (within the call of c's group of cameras).
+inline int lane(int c, int l) { return c % outline::kCamerasPerCall * kLimbs + l; }
+
 // One limb's outline as a quadrilateral, for the self-occlusion test.
 struct LimbView {
   double a0u, a0v, a1u, a1v;  // bottom end (z = 0): the two contour points
@@ -87,16 +91,19 @@ LimbView limb_view(const outline::Lanes& L, int l) {
           L.v[1][1][l], 0.5 * (L.depth[0][l] + L.depth[1][l]), L.ok[l] != 0.0};
 }
 
-// The kernels' input: each limb's world frame, lane by lane; the padding lanes are zero (their results
-// are ignored).
+// The kernels' input: each limb's world frame, lane by lane, the same for every camera of a call.
 void limb_frames(const Workspace& ws, outline::Frames& F) {
-  for (int l = 0; l < outline::kLanes; ++l) {
-    const bool real = l < kLimbs;
-    const RigidFrame& f = ws.limb[real ? l : 0];
+  static_assert(outline::kLimbLanes == kLimbs, "one lane per limb and camera");
+  for (int l = 0; l < kLimbs; ++l) {
+    const RigidFrame& f = ws.limb[l];
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) F.R[3 * r + c][l] = real ? f.R(r, c) : 0.0;
-      F.t[r][l] = real ? f.t[r] : 0.0;
+      for (int c = 0; c < 3; ++c) F.R[3 * r + c][l] = f.R(r, c);
+      F.t[r][l] = f.t[r];
     }
+  }
+  for (int i = 0; i < 12; ++i) {  // fixed-size copies, inlined (a library call each costs more)
+    double* row = i < 9 ? F.R[i] : F.t[i - 9];
+    for (int k = 1; k < outline::kCamerasPerCall; ++k) std::memcpy(row + k * kLimbs, row, kLimbs * sizeof(double));
   }
 }
 
@@ -120,13 +127,15 @@ struct CameraSums {
 
 // The camera's sums when every sample counts and none is recorded (the search's case): lines inside the
 // image are listed for the vector pass without looking at their samples, grid columns come from the
-// grid kernel a camera at a time; lines that leave the image take the checked per-sample path.
-CameraSums camera_sums(const outline::Lanes& L, const FeatureMaps& maps, bool use_edges, bool use_silhouettes) {
+// grid kernel a camera at a time; lines that leave the image take the checked per-sample path. The
+// camera's limbs are lanes base to base + kLimbs - 1.
+CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& maps, bool use_edges,
+                       bool use_silhouettes) {
   const int W = maps.width, H = maps.height;
   CameraSums s;
   SampleSums edge_batch(maps.edge.data(), W), sil_batch(maps.silhouette.data(), W);
   bool any_grid_inside = false;
-  for (int l = 0; l < kLimbs; ++l) {
+  for (int l = base; l < base + kLimbs; ++l) {
     if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
       s.edge_sum += 2 * kMissOutside, s.edge_n += 2, s.sil_sum += kMissOutside, s.sil_n += 1;
       continue;
@@ -168,10 +177,10 @@ CameraSums camera_sums(const outline::Lanes& L, const FeatureMaps& maps, bool us
     }
   }
   if (any_grid_inside) {
-    outline::GridCursor at;
-    while (at.lane < kLimbs) {
+    outline::GridCursor at{base, 0};
+    while (at.lane < base + kLimbs) {
       if (sil_batch.room() < 8) sil_batch.flush();
-      sil_batch.commit(outline::grid_lines(L, kLimbs, at, sil_batch.free_slots(), sil_batch.room()));
+      sil_batch.commit(outline::grid_lines(L, base + kLimbs, at, sil_batch.free_slots(), sil_batch.room()));
     }
   }
   s.edge_sum += edge_batch.total(), s.sil_sum += sil_batch.total();
@@ -206,24 +215,35 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
     : model_(model), cameras_(cameras), options_(options) {
   options.validate();
   if (cameras.empty()) throw std::invalid_argument("likelihood: need at least one camera");
-  for (const Camera& cam : cameras_) {
+  // Cameras in groups of kCamerasPerCall, one kernel call each; the lanes past a group's last camera stay
+  // zero (their limbs count as unusable and are never read).
+  const int n_cameras = static_cast<int>(cameras_.size());
+  outline_.resize((n_cameras + outline::kCamerasPerCall - 1) / outline::kCamerasPerCall);
+  for (int g = 0; g < static_cast<int>(outline_.size()); ++g) {
+    const int in_group = std::min(outline::kCamerasPerCall, n_cameras - g * outline::kCamerasPerCall);
+    outline_[g] = outline::Params{};
+    outline_[g].lanes = (in_group * kLimbs + outline::kLaneGroup - 1) / outline::kLaneGroup * outline::kLaneGroup;
+  }
+  for (int c = 0; c < n_cameras; ++c) {
+    const Camera& cam = cameras_[c];
     const CameraParameters& p = cam.params();
-    outline::Params o{};
-    o.fx = p.fx, o.fy = p.fy, o.cx = p.cx, o.cy = p.cy, o.alpha = p.alpha;
-    for (int r = 0; r < 3; ++r) {
-      for (int k = 0; k < 3; ++k) o.R[3 * r + k] = p.R(r, k);
-      o.T[r] = p.T[r];
-    }
-    o.k1 = p.dist[0], o.k2 = p.dist[1], o.p1 = p.dist[2], o.p2 = p.dist[3], o.k3 = p.dist[4];
-    o.max_r2 = monotonic_distortion_r2(cam);
-    o.inv_edge_step = 1.0 / options_.edge_step_px, o.inv_grid_step = 1.0 / options_.silhouette_grid_px;
+    outline::Params& o = outline_[c / outline::kCamerasPerCall];
+    const double max_r2 = monotonic_distortion_r2(cam);
     for (int l = 0; l < kLimbs; ++l) {
+      const int j = lane(c, l);
+      o.fx[j] = p.fx, o.fy[j] = p.fy, o.cx[j] = p.cx, o.cy[j] = p.cy, o.alpha[j] = p.alpha;
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) o.R[3 * r + k][j] = p.R(r, k);
+        o.T[r][j] = p.T[r];
+      }
+      o.k1[j] = p.dist[0], o.k2[j] = p.dist[1], o.p1[j] = p.dist[2], o.p2[j] = p.dist[3], o.k3[j] = p.dist[4];
+      o.max_r2[j] = max_r2;
+      o.inv_edge_step[j] = 1.0 / options_.edge_step_px, o.inv_grid_step[j] = 1.0 / options_.silhouette_grid_px;
       const LimbShape& s = model_.shape().limbs[l];
-      o.length[l] = model_.cone_length(l);
-      o.a0[l] = s.bottom_radius * s.x_scale, o.b0[l] = s.bottom_radius * s.y_scale;
-      o.a1[l] = s.top_radius * s.x_scale, o.b1[l] = s.top_radius * s.y_scale;
-    }
-    outline_.push_back(o);  // image size and sample cap come with the observation
+      o.length[j] = model_.cone_length(l);
+      o.a0[j] = s.bottom_radius * s.x_scale, o.b0[j] = s.bottom_radius * s.y_scale;
+      o.a1[j] = s.top_radius * s.x_scale, o.b1[j] = s.top_radius * s.y_scale;
+    }  // image size and sample cap come with the observation
   }
   pool_ = std::make_unique<ThreadPool>(options.threads);
 }
@@ -251,10 +271,13 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
   observation_ = std::move(obs);
   for (int c = 0; c < cameras(); ++c) {
     const FeatureMaps& m = observation_->cameras[c];
-    outline::Params& o = outline_[c];
-    o.width = m.width, o.height = m.height;
-    o.cap = std::ceil(2 * std::sqrt(double(m.width) * m.width + double(m.height) * m.height) /
-                      std::min(options_.edge_step_px, options_.silhouette_grid_px));
+    outline::Params& o = outline_[c / outline::kCamerasPerCall];
+    const double cap = std::ceil(2 * std::sqrt(double(m.width) * m.width + double(m.height) * m.height) /
+                                 std::min(options_.edge_step_px, options_.silhouette_grid_px));
+    for (int l = 0; l < kLimbs; ++l) {
+      const int j = lane(c, l);
+      o.width[j] = m.width, o.height[j] = m.height, o.cap[j] = cap;
+    }
   }
 }
 
@@ -268,14 +291,14 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   outline::Frames frames;
   limb_frames(ws, frames);
   double total = 0;
+  outline::Lanes L;
   for (int c = 0; c < cameras(); ++c) {
+    if (c % outline::kCamerasPerCall == 0) outline::outline(outline_[c / outline::kCamerasPerCall], frames, L);
+    const int base = lane(c, 0);  // limb l of this camera is lane base + l
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
-    const outline::Params& params = outline_[c];
-    outline::Lanes L;
-    outline::outline(params, frames, L);
     if (!occlusion && !Sink::kRecords) {
-      const CameraSums s = camera_sums(L, maps, options_.use_edges, options_.use_silhouettes);
+      const CameraSums s = camera_sums(L, base, maps, options_.use_edges, options_.use_silhouettes);
       const double we =
           options_.use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (kMissScale * s.edge_n) : 0.0;
       const double wsil =
@@ -286,7 +309,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
 
     LimbView views[kLimbs];  // only self-occlusion needs the outlines as quadrilaterals
     if (occlusion)
-      for (int l = 0; l < kLimbs; ++l) views[l] = limb_view(L, l);
+      for (int l = 0; l < kLimbs; ++l) views[l] = limb_view(L, base + l);
     auto hidden = [&](int l, double u, double v, double depth) {
       for (int m = 0; m < kLimbs; ++m)
         if (m != l && !model_.adjacent(l, m) && views[m].ok && views[m].mean_depth < depth &&
@@ -303,7 +326,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     // need each one).
     auto add_line = [&](bool edge, int l, const FixedLine& f, int n, std::uint64_t& sum, long& count) {
       const std::uint8_t* map = edge ? edge_map : sil_map;
-      const double depth_a = L.depth[0][l], depth_b = L.depth[1][l];
+      const double depth_a = L.depth[0][base + l], depth_b = L.depth[1][base + l];
       for (int k = 0; k < n; ++k) {
         const double u = fixed_u(f, k), v = fixed_v(f, k);
         const bool skip = occlusion && hidden(l, u, v, depth_a + (k + 0.5) / n * (depth_b - depth_a));
@@ -315,33 +338,34 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     };
     // Silhouette grid columns are set up by the vector kernel in chunks of kChunk.
     constexpr int kChunk = 128;
-    std::int32_t column_limb[kChunk], column_j[kChunk];
+    std::int32_t column_lane[kChunk], column_j[kChunk];
     double fixed[4][kChunk];
     int pending = 0;
     auto add_columns = [&] {
-      outline::columns(L, {pending, column_limb, column_j, fixed[0], fixed[1], fixed[2], fixed[3]});
+      outline::columns(L, {pending, column_lane, column_j, fixed[0], fixed[1], fixed[2], fixed[3]});
       for (int k = 0; k < pending; ++k) {
-        const int l = column_limb[k];
+        const int j = column_lane[k];
         const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
                           static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
-        add_line(false, l, f, static_cast<int>(L.grid_na[l]), sil_sum, sil_n);
+        add_line(false, j - base, f, static_cast<int>(L.grid_na[j]), sil_sum, sil_n);
       }
       pending = 0;
     };
     for (int l = 0; l < kLimbs; ++l) {
-      if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
+      const int j = base + l;
+      if (L.ok[j] == 0.0) {  // behind the camera or outside the lens model: counts as outside
         edge_sum += 2 * kMissOutside, edge_n += 2, sil_sum += kMissOutside, sil_n += 1;
         continue;
       }
       if (options_.use_edges)
         for (int side = 0; side < 2; ++side) {
-          const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
-                            static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
-          add_line(true, l, f, static_cast<int>(L.edge_n[side][l]), edge_sum, edge_n);
+          const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][j]), static_cast<std::int64_t>(L.edge_v0[side][j]),
+                            static_cast<std::int64_t>(L.edge_du[side][j]), static_cast<std::int64_t>(L.edge_dv[side][j])};
+          add_line(true, l, f, static_cast<int>(L.edge_n[side][j]), edge_sum, edge_n);
         }
       if (options_.use_silhouettes)
-        for (int j = 0, nw = static_cast<int>(L.grid_nw[l]); j < nw; ++j) {
-          column_limb[pending] = l, column_j[pending] = j;
+        for (int k = 0, nw = static_cast<int>(L.grid_nw[j]); k < nw; ++k) {
+          column_lane[pending] = j, column_j[pending] = k;
           if (++pending == kChunk) add_columns();
         }
     }

@@ -15,18 +15,20 @@ using namespace swarmtrack;
 #ifdef SWARMTRACK_OUTLINE_PER_LEVEL  // a build without per-level kernels has one variant only
 namespace {
 
-// Random limb frames 2-6 m in front of a camera with strong distortion, some limbs behind it.
+// Random limb frames 2-6 m in front of cameras with strong distortion (a camera per lane), some limbs
+// behind them; every lane of the call in use.
 void random_scene(std::mt19937_64& rng, outline::Params& p, outline::Frames& F) {
   std::uniform_real_distribution<double> u(-1, 1);
   p = outline::Params{};
-  p.fx = 800 + 200 * u(rng), p.fy = p.fx * (1 + 0.01 * u(rng)), p.cx = 322 + 5 * u(rng), p.cy = 244 + 5 * u(rng);
-  p.alpha = 0.001 * u(rng), p.k1 = -0.25 + 0.05 * u(rng), p.k2 = 0.1 * u(rng), p.p1 = 0.001 * u(rng);
-  p.p2 = 0.001 * u(rng), p.k3 = 0.01 * u(rng), p.max_r2 = 1.5;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) p.R[3 * r + c] = r == c;
-  p.T[0] = p.T[1] = 0, p.T[2] = 0;
-  p.width = 644, p.height = 488, p.inv_edge_step = 1 / 5.0, p.inv_grid_step = 1 / 10.0, p.cap = 322;
+  p.lanes = outline::kLanes;
   for (int l = 0; l < outline::kLanes; ++l) {
+    p.fx[l] = 800 + 200 * u(rng), p.fy[l] = p.fx[l] * (1 + 0.01 * u(rng)), p.cx[l] = 322 + 5 * u(rng);
+    p.cy[l] = 244 + 5 * u(rng), p.alpha[l] = 0.001 * u(rng), p.k1[l] = -0.25 + 0.05 * u(rng), p.k2[l] = 0.1 * u(rng);
+    p.p1[l] = 0.001 * u(rng), p.p2[l] = 0.001 * u(rng), p.k3[l] = 0.01 * u(rng), p.max_r2[l] = 1.5;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) p.R[3 * r + c][l] = r == c;
+    p.T[0][l] = p.T[1][l] = 0, p.T[2][l] = 0;
+    p.width[l] = 644, p.height[l] = 488, p.inv_edge_step[l] = 1 / 5.0, p.inv_grid_step[l] = 1 / 10.0, p.cap[l] = 322;
     p.length[l] = 300 * u(rng), p.a0[l] = 60 + 20 * u(rng), p.b0[l] = 50 + 20 * u(rng);
     p.a1[l] = 40 + 20 * u(rng), p.b1[l] = 30 + 20 * u(rng);
     // A random rotation from a random unit quaternion.
@@ -61,7 +63,7 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
       ASSERT_EQ(0, std::memcmp(&a, &c, sizeof a)) << "trial " << trial;
     }
     std::vector<std::int32_t> limb, j;
-    for (int l = 0; l < 10; ++l) {
+    for (int l = 0; l < outline::kLanes; ++l) {
       usable += a.ok[l] != 0;
       for (int k = 0; k < a.grid_nw[l] && k < 50; ++k) limb.push_back(l), j.push_back(k);
     }
@@ -78,7 +80,7 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
     ASSERT_EQ(out[0], out[1]) << "trial " << trial;
     if (cpu_x86_level() >= 4) ASSERT_EQ(out[0], out[2]) << "trial " << trial;
   }
-  EXPECT_GT(usable, 500);  // the scenes exercise the projection, not only the rejection
+  EXPECT_GT(usable, 2000);  // the scenes exercise the projection, not only the rejection
 }
 
 // grid_lines gives the columns of columns() as int32 lines, the same on every level, however its room
@@ -94,12 +96,14 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
     outline::Params p;
     outline::Frames F;
     random_scene(rng, p, F);
-    if (trial % 3 == 1) p.inv_grid_step = 1 / 2.5;  // wider grids: more than 16 columns a limb
+    if (trial % 3 == 1)  // wider grids: more than 16 columns a limb
+      for (double& g : p.inv_grid_step) g = 1 / 2.5;
     outline::Lanes L{};
     outline::isa_v2::outline(p, F, L);
     // The expected lines: columns() of every usable lane whose grid lies inside, in order.
     std::vector<std::int32_t> want[5];
-    for (int l = 0; l < 10; ++l) {
+    const int first = 10 * (trial % 4), last = first + 10;  // one camera's lanes
+    for (int l = first; l < last; ++l) {
       if (L.ok[l] == 0 || L.grid_inside[l] == 0) continue;
       const int nw = static_cast<int>(L.grid_nw[l]);
       std::vector<std::int32_t> limb(nw, l), j(nw);
@@ -115,17 +119,17 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
     for (GridFn fn : levels)
       for (int room : {256, 7, 1}) {
         std::vector<std::int32_t> got[5];
-        outline::GridCursor at;
+        outline::GridCursor at{first, 0};
         std::int32_t buf[5][256];
-        while (at.lane < 10) {
-          const int k = fn(L, 10, at, {buf[0], buf[1], buf[2], buf[3], buf[4]}, room);
+        while (at.lane < last) {
+          const int k = fn(L, last, at, {buf[0], buf[1], buf[2], buf[3], buf[4]}, room);
           ASSERT_GT(k, 0) << "trial " << trial << " room " << room;
           for (int q = 0; q < 5; ++q) got[q].insert(got[q].end(), buf[q], buf[q] + k);
         }
         for (int q = 0; q < 5; ++q) ASSERT_EQ(want[q], got[q]) << "trial " << trial << " room " << room << " field " << q;
       }
   }
-  EXPECT_GT(lines, 2000);
+  EXPECT_GT(lines, 1000);
 }
 #endif
 

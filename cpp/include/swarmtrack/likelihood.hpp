@@ -80,7 +80,7 @@ class Likelihood {
   std::vector<Camera> cameras_;
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
-  std::vector<outline::Params> outline_;  // per camera: projection, limb shapes, sampling
+  std::vector<outline::Params> outline_;  // per group of 4 cameras, lane by lane: projection, limb shapes, sampling
   std::unique_ptr<ThreadPool> pool_;
 };
 

@@ -1,11 +1,12 @@
-// The vectorised part of the likelihood: for every limb of one camera at once, the contour points of its
-// cone, its two edge sample lines and the size of its silhouette grid; then the grid's columns.
+// The vectorised part of the likelihood: for every limb of up to four cameras at once, the contour points
+// of its cone, its two edge sample lines and the size of its silhouette grid; then the grid's columns.
 //
-// Data are laid out one lane per limb (structure of arrays) and the loops have no branches, so the
-// compiler vectorises them over limbs. cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level
-// (x86-64-v2, -v3 = AVX2, -v4 = AVX-512) and the best one for the CPU is chosen at run time; every
-// level performs the same IEEE operations in the same order (no FMA contraction), so all give
-// bit-identical results.
+// Data are laid out one lane per (camera, limb) (structure of arrays) and the loops have no branches, so
+// the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes are 5 whole vectors of 8
+// doubles (one lane per limb and camera left 12-lane vectors, 17% of them padding, per camera).
+// cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level (x86-64-v2, -v3 = AVX2, -v4 =
+// AVX-512) and the best one for the CPU is chosen at run time; every level performs the same IEEE
+// operations in the same order (no FMA contraction), so all give bit-identical results.
 #pragma once
 
 #include <cstdint>
@@ -14,20 +15,26 @@
 
 namespace swarmtrack::outline {
 
-constexpr int kLanes = 12;  // limbs rounded up to whole AVX2 vectors of doubles
+constexpr int kLimbLanes = 10;       // lanes per camera: one per limb (kLimbs)
+constexpr int kCamerasPerCall = 4;
+constexpr int kLanes = kCamerasPerCall * kLimbLanes;  // lane k * kLimbLanes + l: limb l, k-th camera
+constexpr int kLaneGroup = 8;        // lanes computed are rounded up to a multiple of this
 
+// Per lane: its camera and its limb. Lanes from `lanes` on are not computed.
 struct Params {
-  double fx, fy, cx, cy, alpha, k1, k2, p1, p2, k3;
-  double R[9], T[3];             // cam_from_world, R row-major
-  double max_r2;                 // the lens model is trusted for x^2 + y^2 up to this
-  double width, height;          // image size, pixels
-  double inv_edge_step, inv_grid_step;  // 1 / sampling step in pixels
-  double cap;                    // most samples on one line
-  // Per limb: cone length along its z, and the semi-axes (x, y) of its bottom and top end ellipses.
+  double fx[kLanes], fy[kLanes], cx[kLanes], cy[kLanes], alpha[kLanes];
+  double k1[kLanes], k2[kLanes], p1[kLanes], p2[kLanes], k3[kLanes];
+  double R[9][kLanes], T[3][kLanes];  // cam_from_world, R row-major
+  double max_r2[kLanes];              // the lens model is trusted for x^2 + y^2 up to this
+  double width[kLanes], height[kLanes];  // image size, pixels
+  double inv_edge_step[kLanes], inv_grid_step[kLanes];  // 1 / sampling step in pixels
+  double cap[kLanes];                 // most samples on one line
+  // The limb's cone length along its z, and the semi-axes (x, y) of its bottom and top end ellipses.
   double length[kLanes], a0[kLanes], b0[kLanes], a1[kLanes], b1[kLanes];
+  int lanes;                          // lanes in use, a multiple of kLaneGroup
 };
 
-// In: each limb's frame in world coordinates (world_from_limb: R row-major, t), one pose.
+// In: each lane's limb frame in world coordinates (world_from_limb: R row-major, t), one pose.
 struct Frames {
   double R[9][kLanes], t[3][kLanes];
 };
