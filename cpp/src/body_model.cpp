@@ -15,20 +15,33 @@ using Eigen::Vector3d;
 
 constexpr double kPi = 3.14159265358979323846;
 
+// sin(a) and cos(a) in one call: glibc's sincos runs the same code as its sin and cos and returns exactly
+// their values (GCC already merges some sin/cos pairs into sincos on its own; not those of euler_inverse).
+inline void sin_cos(double a, double& s, double& c) {
+#ifdef __GLIBC__
+  ::sincos(a, &s, &c);
+#else
+  s = std::sin(a), c = std::cos(a);
+#endif
+}
+
 Matrix3d rot_x(double a) {
-  const double c = std::cos(a), s = std::sin(a);
+  double s, c;
+  sin_cos(a, s, c);
   Matrix3d m;
   m << 1, 0, 0, 0, c, -s, 0, s, c;
   return m;
 }
 Matrix3d rot_y(double a) {
-  const double c = std::cos(a), s = std::sin(a);
+  double s, c;
+  sin_cos(a, s, c);
   Matrix3d m;
   m << c, 0, s, 0, 1, 0, -s, 0, c;
   return m;
 }
 Matrix3d rot_z(double a) {
-  const double c = std::cos(a), s = std::sin(a);
+  double s, c;
+  sin_cos(a, s, c);
   Matrix3d m;
   m << c, -s, 0, s, c, 0, 0, 0, 1;
   return m;
