@@ -65,13 +65,6 @@ inline double unit_uniform(std::uint32_t x) {
   return (static_cast<double>(static_cast<std::int32_t>(x ^ 0x80000000u)) + 2147483648.5) * 0x1p-32;
 }
 
-inline void box_muller(std::uint32_t a, std::uint32_t b, double& z0, double& z1) {
-  const double r = std::sqrt(-2.0 * log_unit(unit_uniform(a)));
-  double c, s;
-  cos_sin_turn(unit_uniform(b), c, s);
-  z0 = r * c, z1 = r * s;
-}
-
 // Philox4x32-10 (as philox4x32_10 in rng.hpp) of all blocks side by side: words x0..x3 of block b.
 SWARMTRACK_CLONES
 void philox_blocks(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, std::uint32_t* x0,
@@ -132,10 +125,19 @@ void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::u
   else
 #endif
     philox_blocks(k0, k1, c, blocks, x0, x1, x2, x3);
+  // Pair p = 2b + h is (x_{2h}, x_{2h+1}) of block b: laid out contiguously, the transcendental loop
+  // runs on full vectors without shuffles.
+  double first[2 * kMaxNormalBlocks], second[2 * kMaxNormalBlocks];
   for (int b = 0; b < blocks; ++b) {
-    box_muller(x0[b], x1[b], out[4 * b], out[4 * b + 1]);
-    box_muller(x2[b], x3[b], out[4 * b + 2], out[4 * b + 3]);
+    first[2 * b] = unit_uniform(x0[b]), second[2 * b] = unit_uniform(x1[b]);
+    first[2 * b + 1] = unit_uniform(x2[b]), second[2 * b + 1] = unit_uniform(x3[b]);
   }
+  double radius[2 * kMaxNormalBlocks], cosine[2 * kMaxNormalBlocks], sine[2 * kMaxNormalBlocks];
+  for (int p = 0; p < 2 * blocks; ++p) {
+    radius[p] = std::sqrt(-2.0 * log_unit(first[p]));
+    cos_sin_turn(second[p], cosine[p], sine[p]);
+  }
+  for (int p = 0; p < 2 * blocks; ++p) out[2 * p] = radius[p] * cosine[p], out[2 * p + 1] = radius[p] * sine[p];
 }
 
 double unit_log(double x) { return log_unit(x); }
