@@ -673,7 +673,7 @@ void BackgroundModel::classify(const ImageView& image, std::uint8_t* out) const 
 
 FeatureExtractor::FeatureExtractor(int cameras, const FeatureOptions& options, int threads)
     : options_(options), background_(static_cast<std::size_t>(std::max(cameras, 0))),
-      pool_(std::make_unique<ThreadPool>(threads)) {
+      pool_(ThreadPool::shared(threads)) {
   options.validate();
   require(cameras >= 1, "feature extractor: need at least one camera");
 }

@@ -245,7 +245,7 @@ Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& camera
       o.a1[j] = s.top_radius * s.x_scale, o.b1[j] = s.top_radius * s.y_scale;
     }  // image size and sample cap come with the observation
   }
-  pool_ = std::make_unique<ThreadPool>(options.threads);
+  pool_ = ThreadPool::shared(options.threads);
 }
 
 Likelihood::~Likelihood() = default;

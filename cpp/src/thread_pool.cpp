@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <map>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -51,6 +52,16 @@ constexpr std::uint32_t next_of(std::uint64_t t) { return static_cast<std::uint3
 int ThreadPool::hardware_threads() {
   unsigned n = std::thread::hardware_concurrency();
   return n == 0 ? 1 : static_cast<int>(n);
+}
+
+std::shared_ptr<ThreadPool> ThreadPool::shared(int threads) {
+  static std::mutex mutex;
+  static std::map<int, std::shared_ptr<ThreadPool>> pools;
+  if (threads <= 0) threads = hardware_threads();
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& pool = pools[threads];
+  if (!pool) pool = std::make_shared<ThreadPool>(threads);
+  return pool;
 }
 
 ThreadPool::ThreadPool(int threads) {

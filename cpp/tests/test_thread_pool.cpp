@@ -46,3 +46,12 @@ TEST(ThreadPool, ManyBatchesInARow) {
   }
   EXPECT_EQ(total, 2000L * (63 * 64 / 2));
 }
+
+TEST(ThreadPool, SharedPoolsArePerThreadCount) {
+  const auto two = ThreadPool::shared(2), one = ThreadPool::shared(1);
+  EXPECT_EQ(two, ThreadPool::shared(2));
+  EXPECT_NE(two, one);
+  EXPECT_EQ(two->size(), 2);
+  EXPECT_EQ(one->size(), 1);
+  EXPECT_EQ(ThreadPool::shared(0), ThreadPool::shared(ThreadPool::hardware_threads()));
+}

@@ -102,7 +102,7 @@ class FeatureExtractor {
  private:
   FeatureOptions options_;
   std::vector<std::unique_ptr<BackgroundModel>> background_;
-  std::unique_ptr<ThreadPool> pool_;
+  std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared
 };
 
 // The edge distance map of one greyscale image (uint8, height * width); silhouette may be null.

@@ -81,7 +81,7 @@ class Likelihood {
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
   std::vector<outline::Params> outline_;  // per group of 4 cameras, lane by lane: projection, limb shapes, sampling
-  std::unique_ptr<ThreadPool> pool_;
+  std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared, shared with feature extraction
 };
 
 // Largest r^2 = x^2 + y^2 of normalised coordinates up to which the radial distortion r (1 + k1 r^2 +

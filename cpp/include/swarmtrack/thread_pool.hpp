@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -41,6 +42,11 @@ class ThreadPool {
   void run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk = 1);
 
   static int hardware_threads();
+  // The process's pool of this many threads (<= 0: all), created on first use. A tracking loop's
+  // feature extraction, likelihood and search all take turns on it: with a pool each, the idle one's
+  // spinning threads would compete for the cores with the busy one's. Never call run() from inside a
+  // chunk of the same pool (the batch would wait for itself).
+  static std::shared_ptr<ThreadPool> shared(int threads);
 
  private:
   void worker_loop(int worker);
