@@ -227,8 +227,9 @@ def write_report(out_dir, seq, results, robustness=None, budget_curve=None, vide
           f"{', '.join(str(s) for s in rows[0]['seeds'])}. Error: mean 3D distance of the 15 markers; "
           "Eq. 9 weights every particle's error by its normalised likelihood (the paper's measure); the mean-pose "
           "error scores the weighted-mean pose. Confidence intervals: Student's t over the per-seed means. "
-          "Frames per second: the tracker's step alone (feature extraction, "
-          f"{_fmt(np.mean([r['feature_ms_per_frame'] for r in rows]))} ms per frame, excluded).", "",
+          "Frames per second: the tracker's step alone (getting the frame, i.e. reading or rendering its images, "
+          f"and extracting its features: {_fmt(np.mean([r['feature_ms_per_frame'] for r in rows]))} ms per frame, "
+          "excluded).", "",
           markdown_table(rows), "",
           f"Ordering by Eq. 9: {_ordering(rows)}. The paper (Brown data): APSOPF 40.0 < APF 49.3 < PSOPF 52.6 "
           "< PF 56.7 mm.", ""]
