@@ -111,20 +111,23 @@ SWARMTRACK_AVX512 void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, 
 }
 #endif
 
+void philox(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, std::uint32_t* x0,
+            std::uint32_t* x1, std::uint32_t* x2, std::uint32_t* x3) {
+  static_assert(kMaxNormalBlocks % 8 == 0, "whole groups of eight blocks");
+#if SWARMTRACK_X86_DISPATCH
+  if (cpu_has_avx512()) return philox_blocks_avx512(k0, k1, c, blocks, x0, x1, x2, x3);
+#endif
+  philox_blocks(k0, k1, c, blocks, x0, x1, x2, x3);
+}
+
 }  // namespace
 
 SWARMTRACK_CLONES
 void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
                     std::uint32_t c3, int blocks, double* out) {
-  static_assert(kMaxNormalBlocks % 8 == 0, "whole groups of eight blocks");
   std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
   const std::uint32_t c[4] = {c0, c1, c2, c3};
-#if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512())
-    philox_blocks_avx512(k0, k1, c, blocks, x0, x1, x2, x3);
-  else
-#endif
-    philox_blocks(k0, k1, c, blocks, x0, x1, x2, x3);
+  philox(k0, k1, c, blocks, x0, x1, x2, x3);
   // Pair p = 2b + h is (x_{2h}, x_{2h+1}) of block b: laid out contiguously, the transcendental loop
   // runs on full vectors without shuffles.
   double first[2 * kMaxNormalBlocks], second[2 * kMaxNormalBlocks];
@@ -138,6 +141,18 @@ void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::u
     cos_sin_turn(second[p], cosine[p], sine[p]);
   }
   for (int p = 0; p < 2 * blocks; ++p) out[2 * p] = radius[p] * cosine[p], out[2 * p + 1] = radius[p] * sine[p];
+}
+
+SWARMTRACK_CLONES
+void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
+                     std::uint32_t c3, int blocks, double* out) {
+  std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
+  const std::uint32_t c[4] = {c0, c1, c2, c3};
+  philox(k0, k1, c, blocks, x0, x1, x2, x3);
+  for (int b = 0; b < blocks; ++b) {
+    out[4 * b] = unit_uniform(x0[b]), out[4 * b + 1] = unit_uniform(x1[b]);
+    out[4 * b + 2] = unit_uniform(x2[b]), out[4 * b + 3] = unit_uniform(x3[b]);
+  }
 }
 
 double unit_log(double x) { return log_unit(x); }

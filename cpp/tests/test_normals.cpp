@@ -68,3 +68,15 @@ TEST(Normals, VectorisedBlocksEqualTheScalarDefinition) {
     }
   }
 }
+
+TEST(Normals, UniformBlocksEqualTheScalarDraws) {
+  const CounterRng rng(0xDEADBEEF12345ull);
+  for (int n : {1, 31, 62, 4 * kMaxNormalBlocks}) {
+    double u[4 * kMaxNormalBlocks];
+    rng.uniforms(9, 17, 4, Stream::kVelocity, 0, u, n);
+    for (int k = 0; k < n; ++k) {
+      const double expect = rng.uniforms(9, 17, 4, Stream::kVelocity, 0, static_cast<std::uint32_t>(k / 4))[k % 4];
+      EXPECT_EQ(std::memcmp(&u[k], &expect, sizeof expect), 0) << "n " << n << ", uniform " << k;
+    }
+  }
+}

@@ -1,4 +1,5 @@
-// Standard normals from Philox4x32-10 blocks, many at a time: the one definition every normal draw uses.
+// Many Philox4x32-10 blocks at a time, as uniforms or as standard normals: the one definition every
+// multi-block draw uses.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +15,10 @@ constexpr int kMaxNormalBlocks = 32;
 // the block index in the low 16 bits of c3 (which hold 0 on entry). blocks <= kMaxNormalBlocks.
 void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
                     std::uint32_t c3, int blocks, double* out);
+
+// out[0 .. 4 blocks): the uniforms (x + 0.5) / 2^32 of the same blocks.
+void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
+                     std::uint32_t c3, int blocks, double* out);
 
 // The log, cos and sin that philox_normals uses, one value at a time, for tests.
 double unit_log(double x);                        // x in (0, 1]

@@ -52,6 +52,14 @@ class CounterRng {
     return uniforms(frame, particle, iteration, stream, attempt, 0)[0];
   }
 
+  // n uniforms in (0, 1): block b gives uniforms 4b .. 4b + 3 (as uniforms(..., b)).
+  void uniforms(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+                std::uint32_t attempt, double* out, int n) const {
+    double u[4 * kMaxNormalBlocks];
+    philox_uniforms(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, u);
+    std::copy_n(u, n, out);
+  }
+
   // n standard normals (normals.hpp): block b of the counters gives normals 4b .. 4b + 3.
   void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                std::uint32_t attempt, double* out, int n) const {

@@ -18,20 +18,13 @@ SequentialPSO::SequentialPSO(std::shared_ptr<Likelihood> likelihood, const Motio
 
 void SequentialPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
                                     double* v) const {
-  // Every draw is keyed by the particle, so the thread count changes nothing.
-  for (int b = 0; 4 * b < 2 * kDof; ++b) {
-    const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i),
-                                 static_cast<std::uint32_t>(n + 1), Stream::kVelocity, 0, static_cast<std::uint32_t>(b));
-    for (int k = 0; k < 4; ++k) {
-      const int j = 4 * b + k;  // uniforms 0..30 for the cognitive term, 31..61 for the social term
-      if (j >= 2 * kDof) break;
-      const int d = j % kDof;
-      if (j < kDof)
-        v[d] = options_.chi * (v[d] + options_.c1 * u[k] * (pbest[d] - x[d]));
-      else
-        v[d] += options_.chi * options_.c2 * u[k] * (gbest[d] - x[d]);
-    }
-  }
+  // Uniforms 0..30 for the cognitive term, 31..61 for the social term, keyed by the particle, so the
+  // thread count changes nothing.
+  double u[2 * kDof];
+  rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
+                Stream::kVelocity, 0, u, 2 * kDof);
+  for (int d = 0; d < kDof; ++d) v[d] = options_.chi * (v[d] + options_.c1 * u[d] * (pbest[d] - x[d]));
+  for (int d = 0; d < kDof; ++d) v[d] += options_.chi * options_.c2 * u[kDof + d] * (gbest[d] - x[d]);
 }
 
 }  // namespace swarmtrack
