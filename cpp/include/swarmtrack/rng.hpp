@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include "swarmtrack/normals.hpp"
 
@@ -56,6 +58,7 @@ class CounterRng {
   void uniforms(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                 std::uint32_t attempt, double* out, int n) const {
     double u[4 * kMaxNormalBlocks];
+    check_count(n);
     philox_uniforms(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, u);
     std::copy_n(u, n, out);
   }
@@ -64,11 +67,16 @@ class CounterRng {
   void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                std::uint32_t attempt, double* out, int n) const {
     double z[4 * kMaxNormalBlocks];
+    check_count(n);
     philox_normals(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, z);
     std::copy_n(z, n, out);
   }
 
  private:
+  static void check_count(int n) {
+    if (n < 0 || n > 4 * kMaxNormalBlocks)
+      throw std::invalid_argument("CounterRng: at most " + std::to_string(4 * kMaxNormalBlocks) + " draws per call");
+  }
   static std::uint32_t word(Stream stream, std::uint32_t attempt, std::uint32_t block) {
     return (static_cast<std::uint32_t>(stream) << 24) | ((attempt & 0xFFu) << 16) | (block & 0xFFFFu);
   }
