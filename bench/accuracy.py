@@ -1,4 +1,5 @@
-"""Accuracy checks behind the README's claims, on the built-in synthetic walk (hard nuisances):
+"""Accuracy checks behind the README's claims, on the built-in synthetic walk (hard nuisances unless
+--noise says otherwise):
 
   budget     APSOPF at 1000 evaluations per frame against APF at 20 times that budget (issue 6's aim)
   occlusion  the likelihood with and without self-occlusion handling, for APF and APSOPF
@@ -7,7 +8,7 @@
   onestep    one frame's search started at the previous frame's truth (every 3rd frame, seeds 0-1):
              mean-pose and best-pose errors, and how far the best pose's log-likelihood lies above the truth's
 
-  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--checks budget,occlusion,fig2,onestep] [--out DIR]
+  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--noise hard] [--checks budget,occlusion,fig2,onestep] [--out DIR]
 
 Writes DIR/accuracy.json, DIR/fig2.png and prints Markdown tables. Mean errors are Eq. 9 (mm) over the
 tracked frames, averaged over seeds (± standard deviation over seeds).
@@ -172,14 +173,16 @@ def main():
     ap.add_argument("--checks", default="budget,occlusion,fig2")
     ap.add_argument("--out", default="bench-accuracy")
     ap.add_argument("--sequence-seed", type=int, default=0, help="seed of the synthetic sequence (default 0)")
+    ap.add_argument("--noise", default="hard", help="image nuisances: 0 (clean) .. 1 (hard) .. 2, or a level name")
     args = ap.parse_args()
     from swarmtrack.synth.generate import default_sequence
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    seq = default_sequence(frames=args.frames, seed=args.sequence_seed)
+    seq = default_sequence(frames=args.frames, seed=args.sequence_seed, noise=args.noise)
     seeds = list(range(args.seeds))
-    result = {"sequence": seq.name, "sequence_seed": args.sequence_seed, "frames": args.frames, "seeds": seeds}
+    result = {"sequence": seq.name, "sequence_seed": args.sequence_seed, "noise": args.noise, "frames": args.frames,
+              "seeds": seeds}
     checks = args.checks.split(",")
     if "budget" in checks:
         result["budget"] = budget_check(seq, seeds)
