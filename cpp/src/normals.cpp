@@ -111,29 +111,36 @@ SWARMTRACK_AVX512 void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, 
 }
 #endif
 
-void philox(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, std::uint32_t* x0,
-            std::uint32_t* x1, std::uint32_t* x2, std::uint32_t* x3) {
-  static_assert(kMaxNormalBlocks % 8 == 0, "whole groups of eight blocks");
+// The four output words of blocks 0 .. blocks - 1, on the CPU's fastest path.
+struct Words {
+  std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
+
+  Words(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2, std::uint32_t c3,
+        int blocks) {
+    static_assert(kMaxNormalBlocks % 8 == 0, "whole groups of eight blocks");
+    const std::uint32_t c[4] = {c0, c1, c2, c3};
 #if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) return philox_blocks_avx512(k0, k1, c, blocks, x0, x1, x2, x3);
+    if (cpu_has_avx512()) {
+      philox_blocks_avx512(k0, k1, c, blocks, x0, x1, x2, x3);
+      return;
+    }
 #endif
-  philox_blocks(k0, k1, c, blocks, x0, x1, x2, x3);
-}
+    philox_blocks(k0, k1, c, blocks, x0, x1, x2, x3);
+  }
+};
 
 }  // namespace
 
 SWARMTRACK_CLONES
 void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
                     std::uint32_t c3, int blocks, double* out) {
-  std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
-  const std::uint32_t c[4] = {c0, c1, c2, c3};
-  philox(k0, k1, c, blocks, x0, x1, x2, x3);
+  const Words w(k0, k1, c0, c1, c2, c3, blocks);
   // Pair p = 2b + h is (x_{2h}, x_{2h+1}) of block b: laid out contiguously, the transcendental loop
   // runs on full vectors without shuffles.
   double first[2 * kMaxNormalBlocks], second[2 * kMaxNormalBlocks];
   for (int b = 0; b < blocks; ++b) {
-    first[2 * b] = unit_uniform(x0[b]), second[2 * b] = unit_uniform(x1[b]);
-    first[2 * b + 1] = unit_uniform(x2[b]), second[2 * b + 1] = unit_uniform(x3[b]);
+    first[2 * b] = unit_uniform(w.x0[b]), second[2 * b] = unit_uniform(w.x1[b]);
+    first[2 * b + 1] = unit_uniform(w.x2[b]), second[2 * b + 1] = unit_uniform(w.x3[b]);
   }
   double radius[2 * kMaxNormalBlocks], cosine[2 * kMaxNormalBlocks], sine[2 * kMaxNormalBlocks];
   for (int p = 0; p < 2 * blocks; ++p) {
@@ -146,12 +153,10 @@ void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::u
 SWARMTRACK_CLONES
 void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
                      std::uint32_t c3, int blocks, double* out) {
-  std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
-  const std::uint32_t c[4] = {c0, c1, c2, c3};
-  philox(k0, k1, c, blocks, x0, x1, x2, x3);
+  const Words w(k0, k1, c0, c1, c2, c3, blocks);
   for (int b = 0; b < blocks; ++b) {
-    out[4 * b] = unit_uniform(x0[b]), out[4 * b + 1] = unit_uniform(x1[b]);
-    out[4 * b + 2] = unit_uniform(x2[b]), out[4 * b + 3] = unit_uniform(x3[b]);
+    out[4 * b] = unit_uniform(w.x0[b]), out[4 * b + 1] = unit_uniform(w.x1[b]);
+    out[4 * b + 2] = unit_uniform(w.x2[b]), out[4 * b + 3] = unit_uniform(w.x3[b]);
   }
 }
 

@@ -57,25 +57,25 @@ class CounterRng {
   // n uniforms in (0, 1): block b gives uniforms 4b .. 4b + 3 (as uniforms(..., b)).
   void uniforms(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                 std::uint32_t attempt, double* out, int n) const {
-    double u[4 * kMaxNormalBlocks];
-    check_count(n);
-    philox_uniforms(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, u);
-    std::copy_n(u, n, out);
+    draw(philox_uniforms, frame, particle, iteration, stream, attempt, out, n);
   }
 
   // n standard normals (normals.hpp): block b of the counters gives normals 4b .. 4b + 3.
   void normals(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
                std::uint32_t attempt, double* out, int n) const {
-    double z[4 * kMaxNormalBlocks];
-    check_count(n);
-    philox_normals(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, z);
-    std::copy_n(z, n, out);
+    draw(philox_normals, frame, particle, iteration, stream, attempt, out, n);
   }
 
  private:
-  static void check_count(int n) {
+  // The first n values of whole blocks drawn by `blocks` (philox_uniforms or philox_normals).
+  template <typename Blocks>
+  void draw(Blocks blocks, std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+            std::uint32_t attempt, double* out, int n) const {
     if (n < 0 || n > 4 * kMaxNormalBlocks)
       throw std::invalid_argument("CounterRng: at most " + std::to_string(4 * kMaxNormalBlocks) + " draws per call");
+    double values[4 * kMaxNormalBlocks];
+    blocks(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), (n + 3) / 4, values);
+    std::copy_n(values, n, out);
   }
   static std::uint32_t word(Stream stream, std::uint32_t attempt, std::uint32_t block) {
     return (static_cast<std::uint32_t>(stream) << 24) | ((attempt & 0xFFu) << 16) | (block & 0xFFFFu);
