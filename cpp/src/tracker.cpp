@@ -1,7 +1,6 @@
 #include "swarmtrack/tracker.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -127,7 +126,6 @@ void Tracker::account(const std::vector<double>& clock, long evaluations, long c
   out.computed_evaluations += computed;
 }
 
-
 void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
                                   const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
                                   RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const {
@@ -135,7 +133,6 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
   out.resize(n, kDof);
   loglik.resize(n);
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
-  const PoseParameters& limits = model_.pose_parameters();
   std::vector<double> clock = pass_clock();
   likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
     Workspace ws;
@@ -150,12 +147,8 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
       for (int attempt = 0; attempt <= common_.max_redraws && !ok; ++attempt) {
         rng_.normals(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
                      static_cast<std::uint32_t>(attempt), z, kDof);
-        bool inside = true;
-        for (int d = 0; d < kDof; ++d) {
-          q[d] = parent[d] + shift[d] + scale[d] * z[d];
-          inside = inside && q[d] >= limits.lower[d] && q[d] <= limits.upper[d];
-        }
-        ok = inside && valid_and_score(q, ws, loglik[p], seconds);
+        for (int d = 0; d < kDof; ++d) q[d] = parent[d] + shift[d] + scale[d] * z[d];
+        ok = valid_and_score(q, ws, loglik[p], seconds);
       }
       if (!ok) {  // the parent was valid: keep it rather than an impossible pose
         std::copy_n(parent, kDof, q);

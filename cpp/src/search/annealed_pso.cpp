@@ -1,6 +1,5 @@
 #include "swarmtrack/search/annealed_pso.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
