@@ -25,47 +25,64 @@ inline void sin_cos(double a, double& s, double& c) {
 #endif
 }
 
+// Rotations about one axis, as post-multiplications of a frame: R Rx(a), R Ry(a), R Rz(a) change only two
+// columns. The sums are those of the full 3x3 product less its exact zero terms, so the result is the
+// product's to the bit (up to the sign of an exact zero), at a fraction of the work.
+struct CosSin {
+  double c, s;
+};
+CosSin cos_sin(double a) {
+  CosSin r;
+  sin_cos(a, r.s, r.c);
+  return r;
+}
+void turn_x(Matrix3d& R, CosSin a) {  // R [1 0 0; 0 c -s; 0 s c]
+  const Vector3d y = R.col(1), z = R.col(2);
+  R.col(1) = y * a.c + z * a.s, R.col(2) = y * -a.s + z * a.c;
+}
+void turn_y(Matrix3d& R, CosSin a) {  // R [c 0 s; 0 1 0; -s 0 c]
+  const Vector3d x = R.col(0), z = R.col(2);
+  R.col(0) = x * a.c + z * -a.s, R.col(2) = x * a.s + z * a.c;
+}
+void turn_z(Matrix3d& R, CosSin a) {  // R [c -s 0; s c 0; 0 0 1]
+  const Vector3d x = R.col(0), y = R.col(1);
+  R.col(0) = x * a.c + y * a.s, R.col(1) = x * -a.s + y * a.c;
+}
 Matrix3d rot_x(double a) {
-  double s, c;
-  sin_cos(a, s, c);
-  Matrix3d m;
-  m << 1, 0, 0, 0, c, -s, 0, s, c;
+  Matrix3d m = Matrix3d::Identity();
+  turn_x(m, cos_sin(a));
   return m;
 }
 Matrix3d rot_y(double a) {
-  double s, c;
-  sin_cos(a, s, c);
-  Matrix3d m;
-  m << c, 0, s, 0, 1, 0, -s, 0, c;
-  return m;
-}
-Matrix3d rot_z(double a) {
-  double s, c;
-  sin_cos(a, s, c);
-  Matrix3d m;
-  m << c, -s, 0, s, c, 0, 0, 0, 1;
+  Matrix3d m = Matrix3d::Identity();
+  turn_y(m, cos_sin(a));
   return m;
 }
 // E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c).
-Matrix3d euler_inverse(double a, double b, double c) { return rot_y(-b) * rot_x(-a) * rot_z(-c); }
+Matrix3d euler_inverse(double a, double b, double c) {
+  Matrix3d m = rot_y(-b);
+  turn_x(m, cos_sin(-a));
+  turn_z(m, cos_sin(-c));
+  return m;
+}
+// The same with a zero angle, whose rotation is the identity: E(0, b, c)^-1 and E(a, b, 0)^-1.
+Matrix3d euler_inverse_yz(double b, double c) {
+  Matrix3d m = rot_y(-b);
+  turn_z(m, cos_sin(-c));
+  return m;
+}
+Matrix3d euler_inverse_xy(double a, double b) {
+  Matrix3d m = rot_y(-b);
+  turn_x(m, cos_sin(-a));
+  return m;
+}
+// A sign flip of two axes (a rotation by pi): the product with its diagonal matrix, exactly.
+void flip(Matrix3d& R, int keep) {
+  for (int k = 0; k < 3; ++k)
+    if (k != keep) R.col(k) = -R.col(k);
+}
 
-// Constant rotations of the chain.
-const Matrix3d& ry180() {
-  static const Matrix3d m = Eigen::Vector3d(-1, 1, -1).asDiagonal();
-  return m;
-}
-const Matrix3d& rx180() {
-  static const Matrix3d m = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  return m;
-}
-const Matrix3d& rxm90() {
-  static const Matrix3d m = rot_x(-kPi / 2);
-  return m;
-}
-const Matrix3d& rxp90() {
-  static const Matrix3d m = rot_x(kPi / 2);
-  return m;
-}
+// The constant rotation from a clavicle frame to its upper arm's.
 const Matrix3d& rarm() {
   static const Matrix3d m = rot_x(-kPi / 2) * Matrix3d(Eigen::Vector3d(-1, -1, 1).asDiagonal()) * rot_y(-kPi / 2);
   return m;
@@ -73,9 +90,21 @@ const Matrix3d& rarm() {
 
 // parent · [R | 0]
 RigidFrame rotate(const RigidFrame& f, const Matrix3d& R) { return {f.R * R, f.t}; }
-// parent · T(x, y, z)
-RigidFrame translate(const RigidFrame& f, double x, double y, double z) {
-  return {f.R, f.t + f.R * Vector3d(x, y, z)};
+RigidFrame flipped(RigidFrame f, int keep) {
+  flip(f.R, keep);
+  return f;
+}
+// parent · T(0, 0, z) and parent · T(0, y, 0): one axis each, so the product is that column times the length.
+RigidFrame translate_z(const RigidFrame& f, double z) { return {f.R, f.t + f.R.col(2) * z}; }
+RigidFrame translate_y(const RigidFrame& f, double y) { return {f.R, f.t + f.R.col(1) * y}; }
+// parent · [Ry(a) | 0] and parent · [Rx(a) | 0]
+RigidFrame turned_y(RigidFrame f, double a) {
+  turn_y(f.R, cos_sin(a));
+  return f;
+}
+RigidFrame turned_x(RigidFrame f, CosSin a) {
+  turn_x(f.R, a);
+  return f;
 }
 Vector3d along_z(const RigidFrame& f, double z) { return f.t + z * f.R.col(2); }
 
@@ -218,22 +247,27 @@ double BodyModel::inner_radius(int limb, double t) const {
 
 void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) {
   const auto& L = model.shape().lengths;
+  // Each line is the product the notes give, term by term; the elementary rotations and the one-axis
+  // translations skip the product's exact zero terms (see turn_x).
+  static const CosSin minus_quarter = cos_sin(-kPi / 2), plus_quarter = cos_sin(kPi / 2);  // Rx(-+pi/2)
   RigidFrame P;
-  P.R = rot_z(q[2]) * rot_x(q[0]) * rot_y(q[1]);
+  P.R = Matrix3d::Identity();
+  turn_z(P.R, cos_sin(q[2])), turn_x(P.R, cos_sin(q[0])), turn_y(P.R, cos_sin(q[1]));
   P.t = Vector3d(q[3], q[4], q[5]);
-  const RigidFrame hips = rotate(P, ry180());
-  const RigidFrame lth = rotate(translate(hips, 0, L[1], 0), euler_inverse(q[6], q[7], q[8]));
-  const RigidFrame lsh = rotate(translate(lth, 0, 0, L[2]), rot_y(-q[9]));
-  const RigidFrame rth = rotate(translate(hips, 0, -L[5], 0), euler_inverse(q[10], q[11], q[12]));
-  const RigidFrame rsh = rotate(translate(rth, 0, 0, L[6]), rot_y(-q[13]));
-  const RigidFrame th = translate(rotate(rotate(P, rx180()), euler_inverse(0, q[26], q[27])), 0, 0, -L[0]);
-  const RigidFrame lcl = translate(rotate(rotate(th, rxm90()), euler_inverse(q[14], q[15], 0)), 0, 0, -L[9]);
+  const RigidFrame hips = flipped(P, 1);  // Ry(pi)
+  const RigidFrame lth = rotate(translate_y(hips, L[1]), euler_inverse(q[6], q[7], q[8]));
+  const RigidFrame lsh = turned_y(translate_z(lth, L[2]), -q[9]);
+  const RigidFrame rth = rotate(translate_y(hips, -L[5]), euler_inverse(q[10], q[11], q[12]));
+  const RigidFrame rsh = turned_y(translate_z(rth, L[6]), -q[13]);
+  const RigidFrame chest = flipped(P, 0);  // Rx(pi)
+  const RigidFrame th = translate_z(rotate(chest, euler_inverse_yz(q[26], q[27])), -L[0]);
+  const RigidFrame lcl = translate_z(rotate(turned_x(th, minus_quarter), euler_inverse_xy(q[14], q[15])), -L[9]);
   const RigidFrame lua = rotate(rotate(lcl, rarm()), euler_inverse(q[16], q[17], q[18]));
-  const RigidFrame lfa = rotate(translate(lua, 0, 0, -L[10]), rot_y(-q[19]));
-  const RigidFrame rcl = translate(rotate(rotate(th, rxp90()), euler_inverse(q[20], q[21], 0)), 0, 0, -L[13]);
+  const RigidFrame lfa = turned_y(translate_z(lua, -L[10]), -q[19]);
+  const RigidFrame rcl = translate_z(rotate(turned_x(th, plus_quarter), euler_inverse_xy(q[20], q[21])), -L[13]);
   const RigidFrame rua = rotate(rotate(rcl, rarm()), euler_inverse(q[22], q[23], q[24]));
-  const RigidFrame rfa = rotate(translate(rua, 0, 0, -L[14]), rot_y(-q[25]));
-  const RigidFrame hd = rotate(rotate(th, rx180()), euler_inverse(q[28], q[29], q[30]));
+  const RigidFrame rfa = turned_y(translate_z(rua, -L[14]), -q[25]);
+  const RigidFrame hd = rotate(flipped(th, 0), euler_inverse(q[28], q[29], q[30]));
 
   ws.limb = {P, lth, lsh, rth, rsh, lua, lfa, rua, rfa, hd};
   ws.joints[kPelvis] = P.t;
