@@ -1,5 +1,7 @@
 #include "swarmtrack/sample_sums.hpp"
 
+#include <algorithm>
+
 #include "swarmtrack/simd.hpp"
 
 namespace swarmtrack {
@@ -62,21 +64,92 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, c
   }
   return sum + static_cast<std::uint32_t>(_mm512_reduce_add_epi32(acc));
 }
+
+// Index table for the AVX2 pass, which has no expanding load: entry m (an 8-bit lane mask) permutes
+// eight consecutive list entries so that the k-th set bit's lane gets the k-th entry.
+struct ExpandTable {
+  alignas(32) std::int32_t index[256][8];
+  ExpandTable() {
+    for (int m = 0; m < 256; ++m)
+      for (int lane = 0, k = 0; lane < 8; ++lane) index[m][lane] = (m >> lane & 1) ? k++ : 0;
+  }
+};
+const ExpandTable kExpand;
+
+// The same pass on AVX2's 8 lanes. AVX2 has no expanding load: a plain load of the next 8 entries
+// (up to 7 past the list's end, which flush() zeroes) is permuted into the idle lanes and blended.
+SWARMTRACK_AVX2 inline std::uint32_t sum_lanes_avx2(__m256i x) {
+  const __m128i h = _mm_add_epi32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
+  const __m128i q = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0x4E));
+  return static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_add_epi32(q, _mm_shuffle_epi32(q, 0xB1))));
+}
+// old with its lanes in fill replaced by p[perm[lane]].
+SWARMTRACK_AVX2 inline __m256i expand_avx2(__m256i old, const std::int32_t* p, __m256i perm, __m256i fill) {
+  const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  return _mm256_blendv_epi8(old, _mm256_permutevar8x32_epi32(x, perm), fill);
+}
+SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const std::int32_t* u0,
+                                       const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
+                                       const std::int32_t* n, int count) {
+  const __m256i zero = _mm256_setzero_si256(), w = _mm256_set1_epi32(width);
+  const __m256i low = _mm256_set1_epi32(3), byte = _mm256_set1_epi32(0xFF);
+  __m256i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
+  // 8 lanes adding at most 65025 each per iteration stay below 2^32 for 4096 iterations.
+  constexpr int kSpill = 4096;
+  std::uint64_t sum = 0;
+  int next = 0, iterations = 0;
+  for (;;) {
+    __m256i idle = _mm256_cmpeq_epi32(left, zero);
+    unsigned idle_bits = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(idle)));
+    if (idle_bits && next < count) {
+      const int free_lanes = __builtin_popcount(idle_bits);
+      const int take = free_lanes < count - next ? free_lanes : count - next;
+      const unsigned m = _pdep_u32((1u << take) - 1, idle_bits);  // the first take idle lanes
+      const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kExpand.index[m]));
+      const __m256i fill = _mm256_cmpgt_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(m)),
+                                                               _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128)), zero);
+      u = expand_avx2(u, u0 + next, perm, fill), v = expand_avx2(v, v0 + next, perm, fill);
+      su = expand_avx2(su, du + next, perm, fill), sv = expand_avx2(sv, dv + next, perm, fill);
+      left = expand_avx2(left, n + next, perm, fill);
+      next += take;
+      idle = _mm256_andnot_si256(fill, idle);  // every listed line has n >= 1
+      idle_bits &= ~m;
+    }
+    if (idle_bits == 0xFF) break;  // the list is done and every lane has finished
+    const __m256i active = _mm256_xor_si256(idle, _mm256_set1_epi32(-1));
+    const __m256i i = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srai_epi32(v, 16), w), _mm256_srai_epi32(u, 16));
+    const __m256i word = _mm256_mask_i32gather_epi32(zero, reinterpret_cast<const int*>(map), _mm256_andnot_si256(low, i), active, 1);
+    const __m256i value = _mm256_and_si256(_mm256_srlv_epi32(word, _mm256_slli_epi32(_mm256_and_si256(i, low), 3)), byte);
+    const __m256i miss = _mm256_and_si256(_mm256_sub_epi32(byte, value), active);  // 255 - v, 0 in idle lanes
+    acc = _mm256_add_epi32(acc, _mm256_madd_epi16(miss, miss));  // miss < 2^15: madd is miss^2
+    u = _mm256_add_epi32(u, su), v = _mm256_add_epi32(v, sv);
+    left = _mm256_add_epi32(left, active);  // active lanes are -1
+    if (++iterations == kSpill) {
+      sum += sum_lanes_avx2(acc);
+      acc = zero, iterations = 0;
+    }
+  }
+  return sum + sum_lanes_avx2(acc);
+}
 #endif
 
 }  // namespace
 
-SampleSums::SampleSums(const std::uint8_t* map, int width, bool vectorised) : map_(map), width_(width) {
+SampleSums::SampleSums(const std::uint8_t* map, int width, int max_level) : map_(map), width_(width) {
   sum_fn_ = sum_scalar;
 #if SWARMTRACK_X86_DISPATCH
-  if (vectorised && cpu_x86_level() >= 4) sum_fn_ = sum_avx512;
+  const int level = std::min(max_level, cpu_x86_level());
+  if (level >= 4) sum_fn_ = sum_avx512;
+  else if (level >= 3 && cpu_has_avx2()) sum_fn_ = sum_avx2;
 #else
-  (void)vectorised;
+  (void)max_level;
 #endif
 }
 
 void SampleSums::flush() {
-  if (count_) sum_ += sum_fn_(map_, width_, u0_, v0_, du_, dv_, n_, count_);
+  if (!count_) return;
+  for (std::int32_t* a : {u0_, v0_, du_, dv_, n_}) std::fill(a + count_, a + count_ + 8, 0);
+  sum_ += sum_fn_(map_, width_, u0_, v0_, du_, dv_, n_, count_);
   count_ = 0;
 }
 

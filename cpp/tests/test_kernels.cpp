@@ -140,7 +140,8 @@ TEST(Kernels, SampleSumsMatchTheDirectSum) {
   for (auto& v : map) v = static_cast<std::uint8_t>(rng());
   std::uniform_real_distribution<double> u(0, 1);
   for (int trial = 0; trial < 50; ++trial) {
-    SampleSums fast(map.data(), W), scalar(map.data(), W, false);
+    // Every pass this CPU has: AVX-512 (level 4), AVX2 (3), scalar (2).
+    SampleSums avx512(map.data(), W, 4), avx2(map.data(), W, 3), scalar(map.data(), W, 2);
     std::uint64_t direct = 0;
     for (int line = 0; line < 300; ++line) {
       // A segment between two points inside the image, stepped in 16.16 fixed point.
@@ -154,10 +155,10 @@ TEST(Kernels, SampleSumsMatchTheDirectSum) {
         const std::uint32_t d = 255u - map[((V0 + k * dV) >> 16) * W + ((U0 + k * dU) >> 16)];
         direct += d * d;
       }
-      fast.add_line(U0, V0, dU, dV, n);
-      scalar.add_line(U0, V0, dU, dV, n);
+      for (SampleSums* s : {&avx512, &avx2, &scalar}) s->add_line(U0, V0, dU, dV, n);
     }
-    ASSERT_EQ(direct, fast.total());
+    ASSERT_EQ(direct, avx512.total());
+    ASSERT_EQ(direct, avx2.total());
     ASSERT_EQ(direct, scalar.total());
   }
 }

@@ -21,8 +21,9 @@ class SampleSums {
  public:
   static constexpr int kCapacity = 256;  // lines listed before a pass over the map
 
-  // vectorised = false: the portable scalar loop whatever the CPU (for tests).
-  SampleSums(const std::uint8_t* map, int width, bool vectorised = true);
+  // The pass for the CPU's x86-64 level, at most max_level (AVX-512 at 4, AVX2 at 3, else the portable
+  // scalar loop), so tests can compare them.
+  explicit SampleSums(const std::uint8_t* map, int width, int max_level = 4);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 
@@ -55,7 +56,9 @@ class SampleSums {
   SumFn sum_fn_;
   int count_ = 0;
   std::uint64_t sum_ = 0;
-  alignas(64) std::int32_t u0_[kCapacity], v0_[kCapacity], du_[kCapacity], dv_[kCapacity], n_[kCapacity];
+  // 8 entries of room past the last line: the AVX2 pass loads whole vectors of entries.
+  static constexpr int kRoom = kCapacity + 8;
+  alignas(64) std::int32_t u0_[kRoom], v0_[kRoom], du_[kRoom], dv_[kRoom], n_[kRoom];
 };
 
 }  // namespace swarmtrack

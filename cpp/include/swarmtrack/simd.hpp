@@ -5,6 +5,9 @@
 // floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still matches.
 #pragma once
 
+#include <algorithm>
+#include <cstdlib>
+
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
 #define SWARMTRACK_X86_DISPATCH 1
 #ifdef __SANITIZE_THREAD__  // ThreadSanitizer crashes in ifunc resolvers that run before it starts
@@ -30,10 +33,26 @@
 
 namespace swarmtrack {
 
-// What the running CPU offers; the answers are fixed for the life of the process.
+// SWARMTRACK_CPU_LEVEL=1..3 in the environment caps the level the explicitly dispatched kernels use
+// (the likelihood's, the features' AVX-512 rows, the normals' Philox), so a benchmark on an AVX-512
+// machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
+// variant from the CPU alone. Read once, at the first dispatch.
+inline int cpu_level_cap() {
+#if SWARMTRACK_X86_DISPATCH
+  static const int cap = [] {
+    const char* v = std::getenv("SWARMTRACK_CPU_LEVEL");
+    return v && v[0] >= '1' && v[0] <= '4' && !v[1] ? v[0] - '0' : 4;
+  }();
+  return cap;
+#else
+  return 0;
+#endif
+}
+
+// What the running CPU offers (within the cap); the answers are fixed for the life of the process.
 inline bool cpu_has_avx512() {
 #if SWARMTRACK_X86_DISPATCH
-  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+  static const bool yes = cpu_level_cap() >= 4 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
                           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
   return yes;
 #else
@@ -44,10 +63,10 @@ inline bool cpu_has_avx512() {
 // The x86-64 micro-architecture level of the CPU (1 to 4; 0 on other CPUs), for code compiled per level.
 inline int cpu_x86_level() {
 #if SWARMTRACK_X86_DISPATCH
-  static const int level = __builtin_cpu_supports("x86-64-v4")   ? 4
-                           : __builtin_cpu_supports("x86-64-v3") ? 3
-                           : __builtin_cpu_supports("x86-64-v2") ? 2
-                                                                 : 1;
+  static const int level = std::min(cpu_level_cap(), __builtin_cpu_supports("x86-64-v4")   ? 4
+                                                     : __builtin_cpu_supports("x86-64-v3") ? 3
+                                                     : __builtin_cpu_supports("x86-64-v2") ? 2
+                                                                                           : 1);
   return level;
 #else
   return 0;
@@ -56,7 +75,7 @@ inline int cpu_x86_level() {
 
 inline bool cpu_has_avx2() {
 #if SWARMTRACK_X86_DISPATCH
-  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+  static const bool yes = cpu_level_cap() >= 3 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
   return yes;
 #else
   return false;
