@@ -1,5 +1,9 @@
 """The likelihood: the C++ core against the NumPy reference for every option, its shape on a clean
 frame, determinism over threads, and bad input."""
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -135,3 +139,40 @@ def test_bad_input(scene, observation, body):
     out = scene.pose.copy()
     out[9] = 1.0
     assert np.isfinite(lik.evaluate(out[None])[0])
+
+
+# Features and likelihood values under one CPU level, printed as hashes of their exact bytes.
+_LEVEL_SCRIPT = """
+import hashlib, sys
+import numpy as np
+import swarmtrack as st
+from swarmtrack.reference.scene import Scene
+body = st.BodyModel.default()
+scene = Scene(body, seed=2, n_cameras=4, width=320, height=240)
+fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
+for c, bg in enumerate(scene.backgrounds):
+    fx.learn_background(c, bg)
+obs = fx.extract(scene.images)
+lik = st.Likelihood(body, scene.cameras)
+lik.set_observation(obs)
+rng = np.random.default_rng(3)
+poses = np.clip(scene.pose + rng.normal(size=(300, 31)) * body.motion_std * 5, body.lower, body.upper)
+digest = lambda *arrays: hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)).hexdigest()
+print(st._core.kernel_level())
+print(digest(*[obs.edge_map(c) for c in range(4)], *[obs.silhouette_map(c) for c in range(4)]))
+print(digest(lik.evaluate(poses)))
+"""
+
+
+def test_every_cpu_level_gives_the_same_bits():
+    """SWARMTRACK_CPU_LEVEL caps the dispatched kernels: the AVX2 and SSE paths (whatever this CPU has
+    above them) give the features and likelihood values of the best path, byte for byte."""
+    runs = {}
+    for level in ("4", "3", "2"):
+        env = dict(os.environ, SWARMTRACK_CPU_LEVEL=level)
+        out = subprocess.run([sys.executable, "-c", _LEVEL_SCRIPT], env=env, capture_output=True, text=True, check=True)
+        kernels, features, values = out.stdout.split()
+        runs[kernels] = (features, values)
+    assert len(set(runs.values())) == 1, runs
+    if st._core.kernel_level() == "x86-64-v4":
+        assert set(runs) == {"x86-64-v4", "x86-64-v3", "x86-64-v2"}  # the cap did reach every level
