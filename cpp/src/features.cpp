@@ -334,6 +334,139 @@ void vblur_row_avx512(const std::uint16_t* const* rows, const std::int32_t* k, i
     _mm256_mask_storeu_epi8(out + x, m, _mm512_cvtusepi16_epi8(q));
   }
 }
+
+// The same three kernels with AVX2 intrinsics, for CPUs without AVX-512: 16 pixels (16-bit lanes) per
+// vector, and the blocks of the non-zero flags are the same 32 pixels (two vectors), so the bookkeeping
+// in edge_distance_map_fast is shared. AVX2 has no masked byte or word loads and stores: the scratch
+// rows are read and written in whole vectors (within the padding to whole blocks), and the last partial
+// vector of a caller's image (grey, keep, out) goes through a zero-padded copy on the stack.
+
+// 16 bytes of a caller's row from p, n of them valid (zeros past them), widened to 16-bit lanes.
+SWARMTRACK_AVX2 inline __m256i load_bytes_avx2(const std::uint8_t* p, int n) {
+  if (n >= 16) return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  alignas(16) std::uint8_t t[16] = {};
+  std::memcpy(t, p, static_cast<std::size_t>(n));
+  return _mm256_cvtepu8_epi16(_mm_load_si128(reinterpret_cast<const __m128i*>(t)));
+}
+
+// The first n of the 32 bytes of v to a caller's row at p (nothing past them).
+SWARMTRACK_AVX2 inline void store_bytes_avx2(std::uint8_t* p, __m256i v, int n) {
+  if (n >= 32) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v);
+    return;
+  }
+  alignas(32) std::uint8_t t[32];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(t), v);
+  std::memcpy(p, t, static_cast<std::size_t>(n));
+}
+
+// 0xFFFF in the 16-bit lanes below n (any n: none when n <= 0, all when n >= 16).
+SWARMTRACK_AVX2 inline __m256i lanes_below_avx2(int n) {
+  const __m256i lane = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  return _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<short>(std::clamp(n, 0, 16))), lane);
+}
+
+// Unaligned vector loads and stores of scratch rows from any pointer (as _mm512_loadu_si512 takes).
+SWARMTRACK_AVX2 inline __m256i loadu_avx2(const void* p) { return _mm256_loadu_si256(static_cast<const __m256i*>(p)); }
+SWARMTRACK_AVX2 inline void storeu_avx2(void* p, __m256i v) { _mm256_storeu_si256(static_cast<__m256i*>(p), v); }
+
+SWARMTRACK_AVX2
+void edge_row_avx2(const std::uint8_t* g0, const std::uint8_t* g1, const std::uint8_t* g2, int w, std::int32_t limit,
+                   const std::uint8_t* keep, std::int16_t* s, std::int16_t* d, std::uint16_t* e) {
+  for (int x = 0; x < w; x += 16) {
+    const __m256i a = load_bytes_avx2(g0 + x, w - x), b = load_bytes_avx2(g1 + x, w - x);
+    const __m256i c = load_bytes_avx2(g2 + x, w - x);
+    storeu_avx2(s + x + 1, _mm256_add_epi16(_mm256_add_epi16(a, c), _mm256_slli_epi16(b, 1)));
+    storeu_avx2(d + x + 1, _mm256_sub_epi16(c, a));
+  }
+  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
+  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  const __m256i lim = _mm256_set1_epi32(limit);
+  for (int x = 0; x < w; x += 16) {
+    const __m256i gx = _mm256_sub_epi16(loadu_avx2(s + x + 2), loadu_avx2(s + x));
+    const __m256i d1 = loadu_avx2(d + x + 1);
+    const __m256i gy = _mm256_add_epi16(_mm256_add_epi16(loadu_avx2(d + x), loadu_avx2(d + x + 2)),
+                                        _mm256_add_epi16(d1, d1));
+    // gx^2 + gy^2 of interleaved (gx, gy) pairs; packing the two halves back restores the pixel order.
+    const __m256i lo = _mm256_unpacklo_epi16(gx, gy), hi = _mm256_unpackhi_epi16(gx, gy);
+    const __m256i elo = _mm256_cmpgt_epi32(_mm256_madd_epi16(lo, lo), lim);
+    const __m256i ehi = _mm256_cmpgt_epi32(_mm256_madd_epi16(hi, hi), lim);
+    __m256i edge = _mm256_packs_epi32(elo, ehi);
+    if (keep)
+      edge = _mm256_andnot_si256(_mm256_cmpeq_epi16(load_bytes_avx2(keep + x, w - x), _mm256_setzero_si256()), edge);
+    storeu_avx2(e + x, edge);
+  }
+}
+
+// As hblur_row_avx512 (h - 2^13 stored, bit b of nonzero[] set where block b of h is not all zero), a
+// block being two vectors; lanes past the width do not count.
+SWARMTRACK_AVX2
+void hblur_row_avx2(const std::uint16_t* e, int w, const std::uint16_t* k, int ksize, std::uint16_t* h,
+                    std::uint64_t* nonzero) {
+  const __m256i bias = _mm256_set1_epi16(1 << 13);
+  for (int x = 0, b = 0; x < w; x += 32, ++b) {
+    const __m256i k0 = _mm256_set1_epi16(static_cast<short>(k[0]));
+    __m256i lo = _mm256_and_si256(k0, loadu_avx2(e + x)), hi = _mm256_and_si256(k0, loadu_avx2(e + x + 16));
+    for (int j = 1; j < ksize; ++j) {
+      const __m256i kj = _mm256_set1_epi16(static_cast<short>(k[j]));
+      lo = _mm256_add_epi16(lo, _mm256_and_si256(kj, loadu_avx2(e + x + j)));
+      hi = _mm256_add_epi16(hi, _mm256_and_si256(kj, loadu_avx2(e + x + 16 + j)));
+    }
+    const __m256i any = _mm256_or_si256(_mm256_and_si256(lo, lanes_below_avx2(w - x)),
+                                        _mm256_and_si256(hi, lanes_below_avx2(w - x - 16)));
+    if (b % 64 == 0) nonzero[b / 64] = 0;
+    nonzero[b / 64] |= static_cast<std::uint64_t>(!_mm256_testz_si256(any, any)) << (b % 64);
+    storeu_avx2(h + x, _mm256_sub_epi16(lo, bias));
+    storeu_avx2(h + x + 16, _mm256_sub_epi16(hi, bias));
+  }
+}
+
+// scaled_avx512 on 8 lanes.
+SWARMTRACK_AVX2 inline __m256i scaled_avx2(__m256i a, __m256i line, __m256i half, __m256 inv) {
+  a = _mm256_min_epi32(a, line);
+  const __m256i low = _mm256_sub_epi32(_mm256_slli_epi32(_mm256_and_si256(a, _mm256_set1_epi32(63)), 8), a);
+  const __m256i m = _mm256_add_epi32(_mm256_srli_epi32(a, 6), _mm256_srai_epi32(_mm256_add_epi32(low, half), 14));
+  return _mm256_cvttps_epi32(_mm256_mul_ps(_mm256_add_ps(_mm256_cvtepi32_ps(m), _mm256_set1_ps(0.5f)), inv));
+}
+
+// Rows i and 2r - i of the window added, or the centre row alone.
+SWARMTRACK_AVX2 inline __m256i folded_rows_avx2(const std::uint16_t* const* rows, int i, int r, int x) {
+  const __m256i c = loadu_avx2(rows[i] + x);
+  return i < r ? _mm256_add_epi16(c, loadu_avx2(rows[2 * r - i] + x)) : c;
+}
+
+// The scaled vertical sums of 16 pixels from x, as 16-bit lanes: the arithmetic of vblur_row_avx512.
+SWARMTRACK_AVX2 inline __m256i vblur16_avx2(const std::uint16_t* const* rows, const std::int32_t* k, int r, int x,
+                                            __m256i line, __m256i half, __m256 inv) {
+  __m256i alo = _mm256_set1_epi32(1 << 27), ahi = alo;
+  for (int j = 0; j <= r; j += 2) {
+    const __m256i a = folded_rows_avx2(rows, j, r, x);
+    const __m256i b = j + 1 <= r ? folded_rows_avx2(rows, j + 1, r, x) : _mm256_setzero_si256();
+    const __m256i kk = _mm256_set1_epi32((j + 1 <= r ? k[j + 1] << 16 : 0) | k[j]);
+    alo = _mm256_add_epi32(alo, _mm256_madd_epi16(_mm256_unpacklo_epi16(a, b), kk));
+    ahi = _mm256_add_epi32(ahi, _mm256_madd_epi16(_mm256_unpackhi_epi16(a, b), kk));
+  }
+  return _mm256_packs_epi32(scaled_avx2(alo, line, half, inv), scaled_avx2(ahi, line, half, inv));
+}
+
+// vblur_row_avx512 a block (two vectors) at a time. packus narrows the two vectors' results within
+// 128-bit halves (pixels 0-7, 16-23, 8-15, 24-31 in 64-bit quarters); the permute puts them in order.
+SWARMTRACK_AVX2
+void vblur_row_avx2(const std::uint16_t* const* rows, const std::int32_t* k, int ksize, int w, std::int32_t kc,
+                    const std::uint64_t* nonzero, std::uint8_t* out) {
+  const int r = ksize / 2;
+  const __m256i line = _mm256_set1_epi32(kc << 14), half = _mm256_set1_epi32(kc << 13);
+  const __m256 inv = _mm256_set1_ps(1.0f / static_cast<float>(kc));
+  for (int x = 0, b = 0; x < w; x += 32, ++b) {
+    if (!(nonzero[b / 64] >> (b % 64) & 1)) {
+      store_bytes_avx2(out + x, _mm256_setzero_si256(), w - x);
+      continue;
+    }
+    const __m256i q = _mm256_packus_epi16(vblur16_avx2(rows, k, r, x, line, half, inv),
+                                          vblur16_avx2(rows, k, r, x + 16, line, half, inv));
+    store_bytes_avx2(out + x, _mm256_permute4x64_epi64(q, _MM_SHUFFLE(3, 1, 2, 0)), w - x);
+  }
+}
 #endif
 
 struct EdgeScratch {
@@ -345,7 +478,8 @@ struct EdgeScratch {
 };
 
 void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std::int32_t limit,
-                            const std::vector<std::int32_t>& k, const std::uint8_t* keep, std::uint8_t* out) {
+                            const std::vector<std::int32_t>& k, const std::uint8_t* keep, std::uint8_t* out,
+                            int max_level) {
   const int ksize = static_cast<int>(k.size()), r = ksize / 2, w = width, h = height;
   const int slots = std::min(ksize, h);  // every source row a window [y - r, y + r] (reflected) needs
   const int stride = whole_blocks(w);
@@ -366,16 +500,22 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
   s.resize(stride + 2), d.resize(stride + 2);
   rows.resize(ksize), slot.resize(ksize), pad.resize(2 * r);
   for (int i = 0; i < r; ++i) pad[i] = reflect101(-1 - i, w), pad[r + i] = reflect101(w + i, w);
+  // The explicit-SIMD row kernels, AVX-512 or else AVX2 (the same signatures), up to max_level; without
+  // them the portable ones.
 #if SWARMTRACK_X86_DISPATCH
-  const bool avx512 = cpu_has_avx512();
+  const bool avx512 = max_level >= 4 && cpu_has_avx512();
+  const bool simd = avx512 || (max_level >= 3 && cpu_has_avx2());
+  const auto edge_simd = avx512 ? edge_row_avx512 : edge_row_avx2;
+  const auto hblur_simd = avx512 ? hblur_row_avx512 : hblur_row_avx2;
+  const auto vblur_simd = avx512 ? vblur_row_avx512 : vblur_row_avx2;
 #else
-  const bool avx512 = false;
+  const bool simd = false;
 #endif
-  // AVX-512: per ring row one bit per 32-pixel block that is not all zero, and their OR over a window.
+  // SIMD: per ring row one bit per 32-pixel block that is not all zero, and their OR over a window.
   const int words = ((w + 31) / 32 + 63) / 64;
   auto& nonzero = scratch.nonzero;
   auto& window = scratch.window;
-  nonzero.resize(avx512 ? static_cast<std::size_t>(slots) * words : 0), window.resize(words);
+  nonzero.resize(simd ? static_cast<std::size_t>(slots) * words : 0), window.resize(words);
   auto source_row = [&](int y) {
     const std::uint8_t* g0 = grey + static_cast<std::size_t>(reflect101(y - 1, h)) * w;
     const std::uint8_t* g1 = grey + static_cast<std::size_t>(y) * w;
@@ -383,10 +523,10 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
     const std::uint8_t* keep_row = keep ? keep + static_cast<std::size_t>(y) * w : nullptr;
     std::uint16_t* dst = ring.data() + static_cast<std::size_t>(y % slots) * stride;
 #if SWARMTRACK_X86_DISPATCH
-    if (avx512) {
-      edge_row_avx512(g0, g1, g2, w, limit, keep_row, s.data(), d.data(), e.data() + r);
+    if (simd) {
+      edge_simd(g0, g1, g2, w, limit, keep_row, s.data(), d.data(), e.data() + r);
       for (int i = 0; i < r; ++i) e[r - 1 - i] = e[r + pad[i]], e[r + w + i] = e[r + pad[r + i]];
-      hblur_row_avx512(e.data(), w, k16.data(), ksize, dst, nonzero.data() + static_cast<std::size_t>(y % slots) * words);
+      hblur_simd(e.data(), w, k16.data(), ksize, dst, nonzero.data() + static_cast<std::size_t>(y % slots) * words);
       return;
     }
 #endif
@@ -401,11 +541,11 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
     for (int j = 0; j < ksize; ++j) rows[j] = ring.data() + static_cast<std::size_t>(slot[j]) * stride;
     std::uint8_t* dst = out + static_cast<std::size_t>(y) * w;
 #if SWARMTRACK_X86_DISPATCH
-    if (avx512) {
+    if (simd) {
       std::fill(window.begin(), window.end(), 0);
       for (int j = 0; j < ksize; ++j)
         for (int i = 0; i < words; ++i) window[i] |= nonzero[static_cast<std::size_t>(slot[j]) * words + i];
-      vblur_row_avx512(rows.data(), k.data(), ksize, w, k[r], window.data(), dst);
+      vblur_simd(rows.data(), k.data(), ksize, w, k[r], window.data(), dst);
       continue;
     }
 #endif
@@ -416,7 +556,7 @@ void edge_distance_map_fast(const std::uint8_t* grey, int width, int height, std
 }  // namespace
 
 void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& o,
-                       const std::uint8_t* silhouette, std::uint8_t* out) {
+                       const std::uint8_t* silhouette, std::uint8_t* out, int max_level) {
   const std::vector<std::int32_t> k = quantised_gaussian(o.blur_ksize, o.blur_sigma);
   // |grad| / 4 > t  <=>  gx^2 + gy^2 > (4 t)^2, in exact integers.
   const double t2 = 16.0 * o.edge_threshold * o.edge_threshold;
@@ -433,7 +573,8 @@ void edge_distance_map(const std::uint8_t* grey, int width, int height, const Fe
   if (k[k.size() / 2] <= 0 || *std::min_element(k.begin(), k.end()) < 0 || !std::equal(k.begin(), k.end(), k.rbegin()))
     edge_distance_map_general(grey, width, height, limit, k, near, out);
   else
-    edge_distance_map_fast(grey, width, height, limit, k, near.empty() ? nullptr : near.ptr<std::uint8_t>(0), out);
+    edge_distance_map_fast(grey, width, height, limit, k, near.empty() ? nullptr : near.ptr<std::uint8_t>(0), out,
+                           max_level);
 }
 
 BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const FeatureOptions& o, ThreadPool& pool) {

@@ -87,17 +87,30 @@ std::vector<std::uint8_t> reference_silhouette(const BackgroundModel& m, const s
   return out;
 }
 
+// style 0: noise; 1: stripes with noise; 2: a flat image with a few rectangles (mostly empty edge maps,
+// so that the SIMD paths skip most blocks of the vertical blur).
 std::vector<std::uint8_t> random_image(std::mt19937& rng, int w, int h, int channels, int style) {
   std::vector<std::uint8_t> im(static_cast<std::size_t>(w) * h * channels);
   std::normal_distribution<double> noise(0, 4);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < channels; ++c) {
-        double v = style == 0 ? rng() % 256 : ((x / 5 + y / 3 + c) % 3) * 90 + 20 + noise(rng);
+        double v = style == 0 ? rng() % 256 : style == 1 ? ((x / 5 + y / 3 + c) % 3) * 90 + 20 + noise(rng) : 60;
         im[(static_cast<std::size_t>(y) * w + x) * channels + c] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0));
       }
+  for (int n = style == 2 ? 3 : 0; n > 0; --n) {
+    const int x0 = rng() % w, y0 = rng() % h, x1 = x0 + 1 + rng() % w / 3, y1 = y0 + 1 + rng() % h / 3;
+    const std::uint8_t v = static_cast<std::uint8_t>(rng() % 256);
+    for (int y = y0; y < std::min(h, y1); ++y)
+      for (int x = x0; x < std::min(w, x1); ++x)
+        for (int c = 0; c < channels; ++c) im[(static_cast<std::size_t>(y) * w + x) * channels + c] = v;
+  }
   return im;
 }
+
+// The CPU levels whose edge map kernels differ: AVX-512 (4), AVX2 (3), portable (2); a level above this
+// CPU's (or SWARMTRACK_CPU_LEVEL's) runs the best kernels it has.
+constexpr int kLevels[] = {4, 3, 2};
 
 }  // namespace
 
@@ -118,11 +131,55 @@ TEST(FeaturesExact, EdgeMapMatchesDefinition) {
       const std::vector<std::uint8_t> g = random_image(rng, w, h, 1, case_id % 2);
       std::vector<std::uint8_t> sil(g.size());
       for (auto& v : sil) v = rng() % 4 == 0 ? 255 : 0;
-      std::vector<std::uint8_t> out(g.size());
-      edge_distance_map(g.data(), w, h, o, sil.data(), out.data());
-      ASSERT_EQ(out, reference_edges(g, w, h, o, sil.data())) << w << "x" << h << " ksize " << ks;
+      const std::vector<std::uint8_t> expected = reference_edges(g, w, h, o, sil.data());
+      for (int level : kLevels) {
+        std::vector<std::uint8_t> out(g.size());
+        edge_distance_map(g.data(), w, h, o, sil.data(), out.data(), level);
+        ASSERT_EQ(out, expected) << w << "x" << h << " ksize " << ks << " level " << level;
+      }
       ++case_id;
     }
+}
+
+// The AVX-512 and AVX2 row kernels against the portable ones, byte for byte: widths around and between
+// their vector sizes (16 and 32 pixels) and blocks (32-pixel flags, 64-pixel scratch padding), up to the
+// cameras' 644, with and without the silhouette mask, on images with mostly empty edge maps (skipped
+// blocks) and busy ones. The reference is slow for large sizes: the portable path is checked against it
+// up to 100 pixels and stands in for it beyond.
+TEST(FeaturesExact, EdgeMapSameOnEveryPath) {
+  std::mt19937 rng(17);
+  const int widths[] = {1, 2, 3, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 96, 100, 127, 129, 644};
+  int case_id = 0;
+  for (int w : widths)
+    for (int style : {0, 1, 2})
+      for (bool masked : {false, true}) {
+        const int h = w == 644 ? 488 : 1 + case_id % 23;
+        FeatureOptions o;
+        o.blur_ksize = case_id % 4 == 0 ? 7 : 1 + 2 * (case_id % 9);
+        o.blur_sigma = 0.5 + (case_id % 5) * 0.9;
+        o.edge_threshold = style == 0 ? 40.0 + case_id % 30 : 2.0 + case_id % 20;
+        o.mask_edges_with_silhouette = masked;
+        o.mask_dilation_px = case_id % 3;
+        const std::vector<std::uint8_t> g = random_image(rng, w, h, 1, style);
+        // A silhouette of a few rectangles: the mask is zero over most of a row, not all of it.
+        const std::vector<std::uint8_t> sil = random_image(rng, w, h, 1, 2);
+        std::vector<std::uint8_t> fg(sil.size());
+        for (std::size_t i = 0; i < sil.size(); ++i) fg[i] = sil[i] == 60 ? 0 : 255;
+        std::vector<std::uint8_t> portable(g.size());
+        edge_distance_map(g.data(), w, h, o, fg.data(), portable.data(), 2);
+        if (w <= 100) ASSERT_EQ(portable, reference_edges(g, w, h, o, fg.data())) << w << "x" << h;
+        for (int level : {4, 3}) {
+          // The map in the middle of a larger buffer: nothing may be written outside it.
+          std::vector<std::uint8_t> buffer(g.size() + 128, 0xA5);
+          edge_distance_map(g.data(), w, h, o, fg.data(), buffer.data() + 64, level);
+          ASSERT_EQ(std::vector<std::uint8_t>(buffer.begin() + 64, buffer.end() - 64), portable)
+              << w << "x" << h << " style " << style << " masked " << masked << " ksize " << o.blur_ksize
+              << " level " << level;
+          ASSERT_TRUE(std::all_of(buffer.begin(), buffer.begin() + 64, [](std::uint8_t v) { return v == 0xA5; }));
+          ASSERT_TRUE(std::all_of(buffer.end() - 64, buffer.end(), [](std::uint8_t v) { return v == 0xA5; }));
+        }
+        ++case_id;
+      }
 }
 
 TEST(FeaturesExact, ExtractMatchesDefinition) {

@@ -105,9 +105,11 @@ class FeatureExtractor {
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared
 };
 
-// The edge distance map of one greyscale image (uint8, height * width); silhouette may be null.
+// The edge distance map of one greyscale image (uint8, height * width); silhouette may be null. The row
+// kernels for the CPU's x86-64 level, at most max_level (AVX-512 at 4, AVX2 at 3, else the portable
+// ones), so tests can compare them: every level gives the same bytes.
 void edge_distance_map(const std::uint8_t* grey, int width, int height, const FeatureOptions& options,
-                       const std::uint8_t* silhouette, std::uint8_t* out);
+                       const std::uint8_t* silhouette, std::uint8_t* out, int max_level = 4);
 // The blur kernel: Gaussian weights in units of 2^-14 summing to exactly 2^14.
 std::vector<std::int32_t> quantised_gaussian(int ksize, double sigma);
 // RGB to grey exactly as OpenCV's fixed-point conversion.

@@ -1,8 +1,9 @@
 // Runtime CPU dispatch for the hot loops. One build runs on every x86-64 CPU and uses AVX2 or AVX-512
 // where the CPU has them: SWARMTRACK_CLONES makes GCC compile a function once per listed level and pick
 // one when the library loads (an ifunc); explicit-intrinsics kernels are compiled with SWARMTRACK_AVX512
-// and chosen with cpu_has_avx512(). Every variant gives bit-identical results: integer code is exact and
-// floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still matches.
+// or SWARMTRACK_AVX2 and chosen with cpu_has_avx512() or cpu_has_avx2(). Every variant gives
+// bit-identical results: integer code is exact and floating point is never contracted to FMA
+// (-ffp-contract=off), so the NumPy reference still matches.
 #pragma once
 
 #include <algorithm>
@@ -34,8 +35,8 @@
 namespace swarmtrack {
 
 // SWARMTRACK_CPU_LEVEL=1..3 in the environment caps the level the explicitly dispatched kernels use
-// (the likelihood's, the features' AVX-512 rows, the normals' Philox), so a benchmark on an AVX-512
-// machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
+// (the likelihood's, the features' AVX-512 and AVX2 rows, the normals' Philox), so a benchmark on an
+// AVX-512 machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
 // variant from the CPU alone. Read once, at the first dispatch.
 inline int cpu_level_cap() {
 #if SWARMTRACK_X86_DISPATCH
