@@ -76,8 +76,6 @@ struct ExpandTable {
 };
 const ExpandTable kExpand;
 
-// The same pass on AVX2's 8 lanes. AVX2 has no expanding load: a plain load of the next 8 entries
-// (up to 7 past the list's end, which flush() zeroes) is permuted into the idle lanes and blended.
 SWARMTRACK_AVX2 inline std::uint32_t sum_lanes_avx2(__m256i x) {
   const __m128i h = _mm_add_epi32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
   const __m128i q = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0x4E));
@@ -88,6 +86,8 @@ SWARMTRACK_AVX2 inline __m256i expand_avx2(__m256i old, const std::int32_t* p, _
   const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
   return _mm256_blendv_epi8(old, _mm256_permutevar8x32_epi32(x, perm), fill);
 }
+// The same pass on AVX2's 8 lanes. AVX2 has no expanding load: a plain load of the next 8 entries
+// (up to 7 past the list's end, which flush() zeroes) is permuted into the idle lanes and blended.
 SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const std::int32_t* u0,
                                        const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
                                        const std::int32_t* n, int count) {

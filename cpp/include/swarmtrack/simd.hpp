@@ -34,9 +34,9 @@
 
 namespace swarmtrack {
 
-// SWARMTRACK_CPU_LEVEL=1..3 in the environment caps the level the explicitly dispatched kernels use
-// (the likelihood's, the features' AVX-512 and AVX2 rows, the normals' Philox), so a benchmark on an
-// AVX-512 machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
+// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the explicitly dispatched kernels use
+// (the likelihood's, the features' AVX-512 and AVX2 rows, the normals' Philox; 4 or unset: no cap), so
+// a benchmark on an AVX-512 machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
 // variant from the CPU alone. Read once, at the first dispatch.
 inline int cpu_level_cap() {
 #if SWARMTRACK_X86_DISPATCH
@@ -53,8 +53,9 @@ inline int cpu_level_cap() {
 // What the running CPU offers (within the cap); the answers are fixed for the life of the process.
 inline bool cpu_has_avx512() {
 #if SWARMTRACK_X86_DISPATCH
-  static const bool yes = cpu_level_cap() >= 4 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+  static const bool yes = cpu_level_cap() >= 4 && __builtin_cpu_supports("avx512f") &&
+                          __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+                          __builtin_cpu_supports("avx512dq");
   return yes;
 #else
   return false;
