@@ -167,12 +167,13 @@ print(digest(lik.evaluate(poses)))
 def test_every_cpu_level_gives_the_same_bits():
     """SWARMTRACK_CPU_LEVEL caps the dispatched kernels: the AVX2 and SSE paths (whatever this CPU has
     above them) give the features and likelihood values of the best path, byte for byte."""
-    runs = {}
+    kernels, digests = [], []
     for level in ("4", "3", "2"):
         env = dict(os.environ, SWARMTRACK_CPU_LEVEL=level)
         out = subprocess.run([sys.executable, "-c", _LEVEL_SCRIPT], env=env, capture_output=True, text=True, check=True)
-        kernels, features, values = out.stdout.split()
-        runs[kernels] = (features, values)
-    assert len(set(runs.values())) == 1, runs
+        name, features, values = out.stdout.split()
+        kernels.append(name)
+        digests.append((features, values))
+    assert all(d == digests[0] for d in digests), dict(zip(kernels, digests))
     if st._core.kernel_level() == "x86-64-v4":
-        assert set(runs) == {"x86-64-v4", "x86-64-v3", "x86-64-v2"}  # the cap did reach every level
+        assert kernels == ["x86-64-v4", "x86-64-v3", "x86-64-v2"]  # the cap did reach every level

@@ -157,6 +157,12 @@ constexpr int kBlock = 64;
 
 int whole_blocks(int w) { return (w + kBlock - 1) / kBlock * kBlock; }
 
+// The Sobel rows' entries left and right of the image (x = -1 and w, at [0] and [w + 1]), by BORDER_REFLECT_101.
+inline void reflect_ends(std::int16_t* s, std::int16_t* d, int w) {
+  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
+  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+}
+
 inline std::uint16_t edge_at(const std::int16_t* s, const std::int16_t* d, int x, std::int32_t limit) {
   const std::int32_t gx = s[x + 2] - s[x], gy = d[x] + 2 * d[x + 1] + d[x + 2];  // |gx|, |gy| <= 1020
   return gx * gx + gy * gy > limit ? 0xFFFF : 0;
@@ -179,8 +185,7 @@ void edge_row(const std::uint8_t* __restrict g0, const std::uint8_t* __restrict 
     s[x + 1] = static_cast<std::int16_t>(g0[x] + 2 * g1[x] + g2[x]);
     d[x + 1] = static_cast<std::int16_t>(g2[x] - g0[x]);
   }
-  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
-  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  reflect_ends(s, d, w);
   if (keep) {
     for (x = 0; x + kBlock <= w; x += kBlock)
       for (int i = x; i < x + kBlock; ++i) e[i] = edge_at(s, d, i, limit) & (keep[i] ? 0xFFFF : 0);
@@ -253,8 +258,7 @@ void edge_row_avx512(const std::uint8_t* g0, const std::uint8_t* g1, const std::
     _mm512_mask_storeu_epi16(s + x + 1, m, _mm512_add_epi16(_mm512_add_epi16(a, c), _mm512_slli_epi16(b, 1)));
     _mm512_mask_storeu_epi16(d + x + 1, m, _mm512_sub_epi16(c, a));
   }
-  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
-  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  reflect_ends(s, d, w);
   const __m512i lim = _mm512_set1_epi32(limit);
   for (int x = 0; x < w; x += 32) {
     const __m512i gx = _mm512_sub_epi16(_mm512_loadu_si512(s + x + 2), _mm512_loadu_si512(s + x));
@@ -379,8 +383,7 @@ void edge_row_avx2(const std::uint8_t* g0, const std::uint8_t* g1, const std::ui
     storeu_avx2(s + x + 1, _mm256_add_epi16(_mm256_add_epi16(a, c), _mm256_slli_epi16(b, 1)));
     storeu_avx2(d + x + 1, _mm256_sub_epi16(c, a));
   }
-  const int left = reflect101(-1, w) + 1, right = reflect101(w, w) + 1;
-  s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
+  reflect_ends(s, d, w);
   const __m256i lim = _mm256_set1_epi32(limit);
   for (int x = 0; x < w; x += 16) {
     const __m256i gx = _mm256_sub_epi16(loadu_avx2(s + x + 2), loadu_avx2(s + x));

@@ -125,6 +125,16 @@ struct CameraSums {
   long edge_n = 0, sil_n = 0;
 };
 
+// Eq. 1 and 2 for one camera: w_e and w_s, the mean of (1 - p)^2 over its samples (0 for a term that is
+// off or has none).
+struct CameraTerms {
+  double edge, silhouette;
+};
+CameraTerms camera_terms(const CameraSums& s, bool use_edges, bool use_silhouettes) {
+  return {use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (kMissScale * s.edge_n) : 0.0,
+          use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (kMissScale * s.sil_n) : 0.0};
+}
+
 // The camera's sums when every sample counts and none is recorded (the search's case): lines inside the
 // image are listed for the vector pass without looking at their samples, grid columns come from the
 // grid kernel a camera at a time; lines that leave the image take the checked per-sample path. The
@@ -298,12 +308,9 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
     if (!occlusion && !Sink::kRecords) {
-      const CameraSums s = camera_sums(L, base, maps, options_.use_edges, options_.use_silhouettes);
-      const double we =
-          options_.use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (kMissScale * s.edge_n) : 0.0;
-      const double wsil =
-          options_.use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (kMissScale * s.sil_n) : 0.0;
-      total += we + wsil;
+      const CameraTerms w = camera_terms(camera_sums(L, base, maps, options_.use_edges, options_.use_silhouettes),
+                                         options_.use_edges, options_.use_silhouettes);
+      total += w.edge + w.silhouette;
       continue;
     }
 
@@ -319,8 +326,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     };
     const std::uint8_t* edge_map = maps.edge.data();
     const std::uint8_t* sil_map = maps.silhouette.data();
-    std::uint64_t edge_sum = 0, sil_sum = 0;
-    long edge_n = 0, sil_n = 0;
+    CameraSums sums;
     // Adds the n samples of line f of limb l (edge line or silhouette column, both running from the limb's
     // bottom end to its top end) to sum and count, position by position (self-occlusion and recording
     // need each one).
@@ -347,21 +353,21 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         const int j = column_lane[k];
         const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
                           static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
-        add_line(false, j - base, f, static_cast<int>(L.grid_na[j]), sil_sum, sil_n);
+        add_line(false, j - base, f, static_cast<int>(L.grid_na[j]), sums.sil_sum, sums.sil_n);
       }
       pending = 0;
     };
     for (int l = 0; l < kLimbs; ++l) {
       const int j = base + l;
       if (L.ok[j] == 0.0) {  // behind the camera or outside the lens model: counts as outside
-        edge_sum += 2 * kMissOutside, edge_n += 2, sil_sum += kMissOutside, sil_n += 1;
+        sums.edge_sum += 2 * kMissOutside, sums.edge_n += 2, sums.sil_sum += kMissOutside, sums.sil_n += 1;
         continue;
       }
       if (options_.use_edges)
         for (int side = 0; side < 2; ++side) {
           const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][j]), static_cast<std::int64_t>(L.edge_v0[side][j]),
                             static_cast<std::int64_t>(L.edge_du[side][j]), static_cast<std::int64_t>(L.edge_dv[side][j])};
-          add_line(true, l, f, static_cast<int>(L.edge_n[side][j]), edge_sum, edge_n);
+          add_line(true, l, f, static_cast<int>(L.edge_n[side][j]), sums.edge_sum, sums.edge_n);
         }
       if (options_.use_silhouettes)
         for (int k = 0, nw = static_cast<int>(L.grid_nw[j]); k < nw; ++k) {
@@ -370,10 +376,9 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
         }
     }
     if (pending) add_columns();
-    const double we = options_.use_edges && edge_n ? static_cast<double>(edge_sum) / (kMissScale * edge_n) : 0.0;
-    const double wsil = options_.use_silhouettes && sil_n ? static_cast<double>(sil_sum) / (kMissScale * sil_n) : 0.0;
-    sink.camera(c, we, wsil, static_cast<double>(edge_n), static_cast<double>(sil_n));
-    total += we + wsil;
+    const CameraTerms w = camera_terms(sums, options_.use_edges, options_.use_silhouettes);
+    sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n));
+    total += w.edge + w.silhouette;
   }
   return -total;
 }
