@@ -116,6 +116,25 @@ bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, do
   return true;
 }
 
+void Tracker::score_block(const double* const* q, int count, char* valid, double* loglik,
+                          double& likelihood_seconds) const {
+  using clock = std::chrono::steady_clock;
+  Workspace ws[kScoreBlock];
+  int posed = 0, passed = 0;
+  for (int k = 0; k < count; ++k) valid[k] = within_limits(model_, q[k]);
+  const auto t0 = clock::now();
+  for (int k = 0; k < count; ++k)
+    if (valid[k]) forward_kinematics(model_, q[k], ws[k]), ++posed;
+  const auto t1 = clock::now();
+  for (int k = 0; k < count; ++k)
+    if (valid[k]) valid[k] = !self_intersecting(model_, ws[k]), passed += valid[k];
+  const auto t2 = clock::now();
+  for (int k = 0; k < count; ++k)
+    if (valid[k]) loglik[k] = likelihood_->evaluate_posed(ws[k]);
+  const double kinematics = posed ? std::chrono::duration<double>(t1 - t0).count() * passed / posed : 0.0;
+  likelihood_seconds += kinematics + std::chrono::duration<double>(clock::now() - t2).count();
+}
+
 std::vector<double> Tracker::pass_clock() const { return std::vector<double>(likelihood_->pool().size(), 0.0); }
 
 void Tracker::account(const std::vector<double>& clock, long evaluations, long computed, Estimate& out) const {

@@ -42,7 +42,9 @@ struct CommonOptions {
 // (shared with the hard prior, which reuses them) and the evaluation itself. The search runs the hard
 // prior and the likelihood of a particle in one pass over the worker pool, so the time is summed per
 // thread and divided by the pool's thread count: seconds - likelihood_seconds is everything else
-// (sampling, hard prior, velocity updates, copies, pool start-up and load imbalance).
+// (sampling, hard prior, velocity updates, copies, pool start-up and load imbalance). The PSO variants
+// time a block of particles per phase (see score_block): their kinematics count for the poses that
+// pass the hard prior, at the block's mean time per pose.
 struct Estimate {
   int frame = 0;
   RowMatrixXd particles;                  // (N, 31): particles (PF, APF) or personal bests (PSO variants)
@@ -85,6 +87,12 @@ class Tracker {
   // The hard prior of q and, when it holds, its log-likelihood on the kinematics the prior computed
   // (forward kinematics once). Adds the likelihood's part of the time to likelihood_seconds.
   bool valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const;
+  // The same for up to kScoreBlock poses at once (q[k]: pose k's 31 values; valid[k] and loglik[k] out),
+  // timed per phase (limits, kinematics, self-intersection, likelihood) rather than per pose: a clock read
+  // costs as much as a tenth of the hard prior. The kinematics phase's time counts as likelihood work in
+  // proportion to the poses that pass the hard prior.
+  static constexpr int kScoreBlock = 16;
+  void score_block(const double* const* q, int count, char* valid, double* loglik, double& likelihood_seconds) const;
   // Per-thread likelihood seconds of one pass over the pool (indexed by the pool's worker number).
   std::vector<double> pass_clock() const;
   // Adds a pass's likelihood time (summed over threads, divided by the thread count) and counts.

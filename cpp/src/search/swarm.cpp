@@ -1,5 +1,6 @@
 #include "swarmtrack/search/swarm.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -66,22 +67,25 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     if (it > 0) prepare_velocity(it - 1);
     std::vector<double> clock = pass_clock();
     likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
-      Workspace ws;
       double seconds = 0;
-      for (std::size_t k = begin; k < end; ++k) {
-        const int i = static_cast<int>(k);
-        double* xi = x.row(i).data();
-        if (it == 0) {
-          double noise[kDof];
-          rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
-          for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
-        } else {
-          double* vi = v.row(i).data();
-          update_velocity(it - 1, i, xi, pbest.row(i).data(), gbest, vi);
-          for (int d = 0; d < kDof; ++d) vi[d] = std::min(vmax[d], std::max(-vmax[d], vi[d]));
-          for (int d = 0; d < kDof; ++d) xi[d] += vi[d];
+      for (int b = static_cast<int>(begin); b < static_cast<int>(end); b += kScoreBlock) {
+        const int count = std::min(kScoreBlock, static_cast<int>(end) - b);
+        const double* moved[kScoreBlock];
+        for (int i = b; i < b + count; ++i) {
+          double* xi = x.row(i).data();
+          if (it == 0) {
+            double noise[kDof];
+            rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
+            for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
+          } else {
+            double* vi = v.row(i).data();
+            update_velocity(it - 1, i, xi, pbest.row(i).data(), gbest, vi);
+            for (int d = 0; d < kDof; ++d) vi[d] = std::min(vmax[d], std::max(-vmax[d], vi[d]));
+            for (int d = 0; d < kDof; ++d) xi[d] += vi[d];
+          }
+          moved[i - b] = xi;
         }
-        valid[k] = valid_and_score(xi, ws, f[i], seconds);
+        score_block(moved, count, valid.data() + b, f.data() + b, seconds);
       }
       clock[static_cast<std::size_t>(worker)] += seconds;
     }, 1);
