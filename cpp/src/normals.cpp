@@ -1,8 +1,10 @@
-// Box-Muller normals for many Philox blocks at once. The C library's log, cos and sin are scalar calls
-// (they cost most of a PSO velocity update) and their last bits may change with the libm version. Here
-// they are fdlibm's polynomials (e_log.c, k_sin.c, k_cos.c; errors below 2 ulp, tested), written without
-// branches so that the compiler vectorises them, from IEEE operations only: each ISA variant and the
-// NumPy reference (reference/trackers.py) give the same bits.
+// Box-Muller normals for many Philox blocks at once, in single precision. The C library's log, cos and
+// sin are scalar calls (they cost most of a PSO velocity update) and their last bits may change with the
+// libm version. Here they are fdlibm's logf and Cephes' sinf/cosf polynomials (errors below 2 ulp of a
+// float, tested), written without branches so that the compiler vectorises them, from IEEE operations
+// only: each ISA variant and the NumPy reference (reference/trackers.py) give the same bits. Single
+// precision takes half the vector lanes' time of double for the divider-bound log and square root, and
+// the normals' relative error (about 1e-7) is far below anything a search can notice.
 #include "swarmtrack/normals.hpp"
 
 #include <cmath>
@@ -13,52 +15,49 @@
 namespace swarmtrack {
 namespace {
 
-constexpr double kLg1 = 6.666666666666735130e-01, kLg2 = 3.999999999940941908e-01, kLg3 = 2.857142874366239149e-01,
-                 kLg4 = 2.222219843214978396e-01, kLg5 = 1.818357216161805012e-01, kLg6 = 1.531383769920937332e-01,
-                 kLg7 = 1.479819860511658591e-01;
-constexpr double kLn2Hi = 6.93147180369123816490e-01, kLn2Lo = 1.90821492927058770002e-10;
-constexpr double kSqrt2 = 1.4142135623730951;
-constexpr double kS1 = -1.66666666666666324348e-01, kS2 = 8.33333333332248946124e-03,
-                 kS3 = -1.98412698298579493134e-04, kS4 = 2.75573137070700676789e-06,
-                 kS5 = -2.50507602534068634195e-08, kS6 = 1.58969099521155010221e-10;
-constexpr double kC1 = 4.16666666666666019037e-02, kC2 = -1.38888888888741095749e-03,
-                 kC3 = 2.48015872894767294178e-05, kC4 = -2.75573143513906633035e-07,
-                 kC5 = 2.08757232129817482790e-09, kC6 = -1.13596475577881948265e-11;
-// 2 pi = kTwoPiHi + kTwoPiLo, kTwoPiHi with 19 significant bits: its product with a quarter-turn
-// remainder (at most 34 bits) is exact.
-constexpr double kTwoPiHi = 6.2831878662109375, kTwoPiLo = -2.5590313510230748e-06;
+// FreeBSD msun e_logf.c: log(1 + f) = f - f^2/2 + s (f^2/2 + R(s^2)), s = f / (2 + f).
+constexpr float kLg1 = 0xaaaaaa.0p-24f, kLg2 = 0xccce13.0p-25f, kLg3 = 0x91e9ee.0p-25f, kLg4 = 0xf89e26.0p-26f;
+constexpr float kLn2Hi = 6.9313812256e-01f, kLn2Lo = 9.0580006145e-06f;
+constexpr float kSqrt2 = 1.41421356f;
+// Cephes sinf.c / cosf.c on |x| <= pi / 4.
+constexpr float kS1 = -1.6666654611e-1f, kS2 = 8.3321608736e-3f, kS3 = -1.9515295891e-4f;
+constexpr float kC1 = 4.166664568298827e-2f, kC2 = -1.388731625493765e-3f, kC3 = 2.443315711809948e-5f;
+constexpr float kTwoPi = 6.28318530718f;
 
-// log x for a normal x in (0, 1]: x = 2^k m with m in [sqrt(2)/2, sqrt(2)), log m = log(1 + f) from
-// s = f / (2 + f) and an odd polynomial.
-inline double log_unit(double x) {
-  std::uint64_t bits;
+// log x for a normal x in (0, 1]: x = 2^k m with m in [sqrt(2)/2, sqrt(2)).
+inline float log_unit(float x) {
+  std::uint32_t bits;
   std::memcpy(&bits, &x, sizeof bits);
-  const std::uint64_t mantissa_bits = (bits & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull;  // m in [1, 2)
-  double m;
+  const std::uint32_t mantissa_bits = (bits & 0x007FFFFFu) | 0x3F800000u;  // m in [1, 2)
+  float m;
   std::memcpy(&m, &mantissa_bits, sizeof m);
-  const double exponent = static_cast<double>(static_cast<std::int32_t>(bits >> 52) - 1023);
+  const float exponent = static_cast<float>(static_cast<std::int32_t>(bits >> 23) - 127);
   const bool high = m > kSqrt2;
-  m = high ? 0.5 * m : m;
-  const double k = high ? exponent + 1.0 : exponent;
-  const double f = m - 1.0, s = f / (2.0 + f), z = s * s, w = z * z;
-  const double r = z * (kLg1 + w * (kLg3 + w * (kLg5 + w * kLg7))) + w * (kLg2 + w * (kLg4 + w * kLg6));
-  const double hfsq = 0.5 * f * f;
+  m = high ? 0.5f * m : m;
+  const float k = high ? exponent + 1.0f : exponent;
+  const float f = m - 1.0f, s = f / (2.0f + f), z = s * s, w = z * z;
+  const float r = z * (kLg1 + w * kLg3) + w * (kLg2 + w * kLg4);
+  const float hfsq = 0.5f * f * f;
   return k * kLn2Hi - ((hfsq - (s * (hfsq + r) + k * kLn2Lo)) - f);
 }
 
 // cos and sin of 2 pi t, t in [0, 1]: t - q / 4 for the nearest quarter turn q is exact, so the
-// polynomials only see |angle| <= pi / 4, which is rounded once.
-inline void cos_sin_turn(double t, double& c, double& s) {
-  const double q = std::floor(4.0 * t + 0.5), r = t - 0.25 * q;
-  const double x = r * kTwoPiHi + r * kTwoPiLo, z = x * x;
-  const double sin_x = x + (z * x) * (kS1 + z * (kS2 + z * (kS3 + z * (kS4 + z * (kS5 + z * kS6)))));
-  const double hz = 0.5 * z, w = 1.0 - hz;
-  const double cos_x = w + (((1.0 - w) - hz) + z * (z * (kC1 + z * (kC2 + z * (kC3 + z * (kC4 + z * (kC5 + z * kC6)))))));
-  const double quadrant = q - 4.0 * std::floor(0.25 * q);  // 0 .. 3
-  const bool odd = quadrant == 1.0 || quadrant == 3.0;
-  c = ((quadrant == 1.0 || quadrant == 2.0) ? -1.0 : 1.0) * (odd ? sin_x : cos_x);
-  s = (quadrant >= 2.0 ? -1.0 : 1.0) * (odd ? cos_x : sin_x);
+// polynomials only see |angle| <= pi / 4 (and a hair more where 4 t + 1/2 rounds up), rounded once.
+inline void cos_sin_turn(float t, float& c, float& s) {
+  const float q = std::floor(4.0f * t + 0.5f), r = t - 0.25f * q;
+  const float x = r * kTwoPi, z = x * x;
+  const float sin_x = ((kS3 * z + kS2) * z + kS1) * z * x + x;
+  const float cos_x = ((kC3 * z + kC2) * z + kC1) * z * z - 0.5f * z + 1.0f;
+  const float quadrant = q - 4.0f * std::floor(0.25f * q);  // 0 .. 3
+  const bool odd = quadrant == 1.0f || quadrant == 3.0f;
+  c = ((quadrant == 1.0f || quadrant == 2.0f) ? -1.0f : 1.0f) * (odd ? sin_x : cos_x);
+  s = (quadrant >= 2.0f ? -1.0f : 1.0f) * (odd ? cos_x : sin_x);
 }
+
+// The Box-Muller pair's two uniforms, exact in single precision: the radius's from the top 23 bits,
+// ((x >> 9) + 1/2) / 2^23 in (0, 1); the angle's from the top 24, (x >> 8) / 2^24 in [0, 1).
+inline float radius_uniform(std::uint32_t x) { return (static_cast<float>(static_cast<std::int32_t>(x >> 9)) + 0.5f) * 0x1p-23f; }
+inline float angle_uniform(std::uint32_t x) { return static_cast<float>(static_cast<std::int32_t>(x >> 8)) * 0x1p-24f; }
 
 // (x + 0.5) / 2^32 through a signed conversion, which every x86-64 level vectorises; exact.
 inline double unit_uniform(std::uint32_t x) {
@@ -137,17 +136,21 @@ void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::u
   const Words w(k0, k1, c0, c1, c2, c3, blocks);
   // Pair p = 2b + h is (x_{2h}, x_{2h+1}) of block b: laid out contiguously, the transcendental loop
   // runs on full vectors without shuffles.
-  double first[2 * kMaxNormalBlocks], second[2 * kMaxNormalBlocks];
+  float first[2 * kMaxNormalBlocks], second[2 * kMaxNormalBlocks];
   for (int b = 0; b < blocks; ++b) {
-    first[2 * b] = unit_uniform(w.x0[b]), second[2 * b] = unit_uniform(w.x1[b]);
-    first[2 * b + 1] = unit_uniform(w.x2[b]), second[2 * b + 1] = unit_uniform(w.x3[b]);
+    first[2 * b] = radius_uniform(w.x0[b]), second[2 * b] = angle_uniform(w.x1[b]);
+    first[2 * b + 1] = radius_uniform(w.x2[b]), second[2 * b + 1] = angle_uniform(w.x3[b]);
   }
-  double radius[2 * kMaxNormalBlocks], cosine[2 * kMaxNormalBlocks], sine[2 * kMaxNormalBlocks];
+  float radius[2 * kMaxNormalBlocks], cosine[2 * kMaxNormalBlocks], sine[2 * kMaxNormalBlocks];
   for (int p = 0; p < 2 * blocks; ++p) {
-    radius[p] = std::sqrt(-2.0 * log_unit(first[p]));
+    radius[p] = std::sqrt(-2.0f * log_unit(first[p]));
     cos_sin_turn(second[p], cosine[p], sine[p]);
   }
-  for (int p = 0; p < 2 * blocks; ++p) out[2 * p] = radius[p] * cosine[p], out[2 * p + 1] = radius[p] * sine[p];
+  // The products in double are exact (24 + 24 significant bits).
+  for (int p = 0; p < 2 * blocks; ++p) {
+    const double r = radius[p];
+    out[2 * p] = r * cosine[p], out[2 * p + 1] = r * sine[p];
+  }
 }
 
 SWARMTRACK_CLONES
@@ -160,7 +163,9 @@ void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::
   }
 }
 
-double unit_log(double x) { return log_unit(x); }
-void turn_cos_sin(double t, double& c, double& s) { cos_sin_turn(t, c, s); }
+float unit_log(float x) { return log_unit(x); }
+void turn_cos_sin(float t, float& c, float& s) { cos_sin_turn(t, c, s); }
+float box_muller_radius_uniform(std::uint32_t x) { return radius_uniform(x); }
+float box_muller_angle_uniform(std::uint32_t x) { return angle_uniform(x); }
 
 }  // namespace swarmtrack

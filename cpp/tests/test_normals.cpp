@@ -10,42 +10,48 @@
 using namespace swarmtrack;
 
 namespace {
-// Distance in units in the last place of `exact` (rounded to double).
-double ulps(double value, long double exact) {
-  const double e = static_cast<double>(exact);
-  const double ulp = std::nextafter(std::abs(e), INFINITY) - std::abs(e);
+// Distance in units in the last place of `exact` rounded to float.
+double ulps(float value, long double exact) {
+  const float e = static_cast<float>(exact);
+  const float ulp = std::nextafter(std::abs(e), INFINITY) - std::abs(e);
   return static_cast<double>(std::abs(static_cast<long double>(value) - exact) / ulp);
 }
 
-double uniform_of(std::uint32_t x) { return (x + 0.5) * (1.0 / 4294967296.0); }
+// Words that reach both ends of the uniforms' ranges, then random ones.
+std::uint32_t word(int k, std::mt19937& gen) {
+  return k < 1000 ? static_cast<std::uint32_t>(k << 9) : k < 2000 ? 0xFFFFFFFFu - static_cast<std::uint32_t>((k - 1000) << 8) : gen();
+}
 }  // namespace
 
-TEST(Normals, LogIsWithinOneUlp) {
+TEST(Normals, LogIsWithinTwoUlpsOfAFloat) {
   std::mt19937 gen(3);
   double worst = 0;
   for (int k = 0; k < 400000; ++k) {
-    const std::uint32_t x = k < 1000 ? static_cast<std::uint32_t>(k) : k < 2000 ? 0xFFFFFFFFu - (k - 1000) : gen();
-    const double u = uniform_of(x);
+    const float u = box_muller_radius_uniform(word(k, gen));
+    ASSERT_GT(u, 0.0f);
+    ASSERT_LT(u, 1.0f);
     worst = std::max(worst, ulps(unit_log(u), std::log(static_cast<long double>(u))));
   }
-  EXPECT_LE(worst, 1.0);
+  EXPECT_LE(worst, 2.0);
 }
 
-TEST(Normals, CosSinOfTurnsAreWithinTwoUlps) {
+TEST(Normals, CosSinOfTurnsAreWithinTwoUlpsOfAFloat) {
   const long double two_pi = 6.283185307179586476925286766559L;
   std::mt19937 gen(5);
   double worst = 0;
   for (int k = 0; k < 400000; ++k) {
-    const std::uint32_t x = k < 1000 ? static_cast<std::uint32_t>(k) : k < 2000 ? 0xFFFFFFFFu - (k - 1000) : gen();
-    const double t = uniform_of(x);
-    double c, s;
+    const float t = box_muller_angle_uniform(word(k, gen));
+    ASSERT_GE(t, 0.0f);
+    ASSERT_LT(t, 1.0f);
+    float c, s;
     turn_cos_sin(t, c, s);
     const long double a = two_pi * t;
     // Near a zero of cos or sin the angle's own rounding dominates: measure against the value's size there.
     const long double ec = std::cos(a), es = std::sin(a);
-    worst = std::max(worst, std::abs(static_cast<double>(ec)) > 1e-3 ? ulps(c, ec) : 0.0);
-    worst = std::max(worst, std::abs(static_cast<double>(es)) > 1e-3 ? ulps(s, es) : 0.0);
-    EXPECT_NEAR(c * c + s * s, 1.0, 4e-16);
+    worst = std::max(worst, std::abs(static_cast<double>(ec)) > 1e-2 ? ulps(c, ec) : 0.0);
+    worst = std::max(worst, std::abs(static_cast<double>(es)) > 1e-2 ? ulps(s, es) : 0.0);
+    EXPECT_NEAR(std::abs(static_cast<double>(c) - static_cast<double>(ec)), 0.0, 2e-7);
+    EXPECT_NEAR(std::abs(static_cast<double>(s) - static_cast<double>(es)), 0.0, 2e-7);
   }
   EXPECT_LE(worst, 2.0);
 }
@@ -59,14 +65,30 @@ TEST(Normals, VectorisedBlocksEqualTheScalarDefinition) {
     for (int b = 0; b < blocks; ++b) {
       const Philox4x32 x = philox4x32_10({c[0], c[1], c[2], c[3] | static_cast<std::uint32_t>(b)}, k0, k1);
       for (int pair = 0; pair < 2; ++pair) {
-        const double r = std::sqrt(-2.0 * unit_log(uniform_of(x[2 * pair])));
-        double cs, sn;
-        turn_cos_sin(uniform_of(x[2 * pair + 1]), cs, sn);
-        const double expect[2] = {r * cs, r * sn};
+        const float r = std::sqrt(-2.0f * unit_log(box_muller_radius_uniform(x[2 * pair])));
+        float cs, sn;
+        turn_cos_sin(box_muller_angle_uniform(x[2 * pair + 1]), cs, sn);
+        const double expect[2] = {static_cast<double>(r) * cs, static_cast<double>(r) * sn};
         EXPECT_EQ(std::memcmp(&z[4 * b + 2 * pair], expect, sizeof expect), 0) << "blocks " << blocks << ", block " << b;
       }
     }
   }
+}
+
+TEST(Normals, AreStandardNormal) {
+  // Moments and tails of 2^17 draws: a wrong constant or a swapped pair shows here.
+  const CounterRng rng(77);
+  double sum = 0, sum2 = 0, sum4 = 0;
+  long beyond2 = 0, n = 0;
+  for (std::uint32_t particle = 0; particle < 1024; ++particle) {
+    double z[128];
+    rng.normals(1, particle, 0, Stream::kPropagate, 0, z, 128);
+    for (double v : z) sum += v, sum2 += v * v, sum4 += v * v * v * v, beyond2 += std::abs(v) > 2, ++n;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.01);
+  EXPECT_NEAR(sum2 / n, 1.0, 0.01);
+  EXPECT_NEAR(sum4 / n, 3.0, 0.06);
+  EXPECT_NEAR(static_cast<double>(beyond2) / n, 0.0455, 0.002);
 }
 
 TEST(Normals, UniformBlocksEqualTheScalarDraws) {

@@ -29,70 +29,76 @@ class Streams:
     def __init__(self, seed):
         self.key = (int(seed) & 0xFFFFFFFF, (int(seed) >> 32) & 0xFFFFFFFF)
 
-    def uniforms(self, frame, particles, iteration, stream, attempt, block):
-        """(len(particles), 4) uniforms in (0, 1)."""
+    def words(self, frame, particles, iteration, stream, attempt, block):
+        """(len(particles), 4) raw 32-bit words (as uint64) of one block per particle."""
         particles = np.asarray(particles)
         word = (STREAM[stream] << 24) | ((attempt & 0xFF) << 16) | (block & 0xFFFF)
         ctr = np.stack([np.full(len(particles), frame), particles, np.full(len(particles), iteration),
                         np.full(len(particles), word)], axis=1)
-        return (philox4x32_10(ctr, self.key).astype(np.float64) + 0.5) / 4294967296.0
+        return philox4x32_10(ctr, self.key)
+
+    def uniforms(self, frame, particles, iteration, stream, attempt, block):
+        """(len(particles), 4) uniforms in (0, 1)."""
+        return (self.words(frame, particles, iteration, stream, attempt, block).astype(np.float64) + 0.5) / 4294967296.0
 
     def uniform(self, frame, particles, iteration, stream, attempt=0):
         return self.uniforms(frame, particles, iteration, stream, attempt, 0)[:, 0]
 
     def normals(self, frame, particles, iteration, stream, attempt, n):
-        """(len(particles), n) standard normals: Box-Muller on uniform pairs of consecutive blocks."""
-        blocks = [self.uniforms(frame, particles, iteration, stream, attempt, b) for b in range((n + 3) // 4)]
-        u = np.concatenate(blocks, axis=1)
-        r = np.sqrt(-2.0 * unit_log(u[:, 0::2]))
-        c, s = cos_sin_turn(u[:, 1::2])
-        z = np.empty_like(u)
-        z[:, 0::2], z[:, 1::2] = r * c, r * s
+        """(len(particles), n) standard normals: Box-Muller in single precision on word pairs of consecutive
+        blocks, each normal the exact double product of the float radius and cosine or sine."""
+        x = np.concatenate([self.words(frame, particles, iteration, stream, attempt, b) for b in range((n + 3) // 4)],
+                           axis=1)
+        u = ((x[:, 0::2] >> np.uint64(9)).astype(np.float32) + np.float32(0.5)) * np.float32(2.0 ** -23)
+        t = (x[:, 1::2] >> np.uint64(8)).astype(np.float32) * np.float32(2.0 ** -24)
+        r = np.sqrt(np.float32(-2.0) * unit_log(u)).astype(np.float64)
+        c, s = cos_sin_turn(t)
+        z = np.empty(x.shape, dtype=np.float64)
+        z[:, 0::2], z[:, 1::2] = r * c.astype(np.float64), r * s.astype(np.float64)
         return z[:, :n]
 
 
-# The core's log and cos/sin (cpp/src/normals.cpp, fdlibm's polynomials), operation for operation, so
-# that the normals agree to the bit.
-_LG = (6.666666666666735130e-01, 3.999999999940941908e-01, 2.857142874366239149e-01, 2.222219843214978396e-01,
-       1.818357216161805012e-01, 1.531383769920937332e-01, 1.479819860511658591e-01)
-_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
-      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
-_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
-      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
-_TWO_PI_HI, _TWO_PI_LO = 6.2831878662109375, -2.5590313510230748e-06
+# The core's log and cos/sin (cpp/src/normals.cpp: fdlibm's logf, Cephes' sinf and cosf), operation for
+# operation in float32 (NumPy's float32 arithmetic is IEEE single), so that the normals agree to the bit.
+_F = np.float32
+_LG = (_F(float.fromhex("0xaaaaaap-24")), _F(float.fromhex("0xccce13p-25")), _F(float.fromhex("0x91e9eep-25")),
+       _F(float.fromhex("0xf89e26p-26")))
+_LN2_HI, _LN2_LO = _F(6.9313812256e-01), _F(9.0580006145e-06)
+_S = (_F(-1.6666654611e-1), _F(8.3321608736e-3), _F(-1.9515295891e-4))
+_C = (_F(4.166664568298827e-2), _F(-1.388731625493765e-3), _F(2.443315711809948e-5))
+_TWO_PI = _F(6.28318530718)
 
 
 def unit_log(x):
-    """log x for normal x in (0, 1]."""
-    bits = np.asarray(x, dtype=np.float64).view(np.uint64)
-    m = ((bits & np.uint64(0x000FFFFFFFFFFFFF)) | np.uint64(0x3FF0000000000000)).view(np.float64)
-    exponent = ((bits >> np.uint64(52)).astype(np.int64) - 1023).astype(np.float64)
-    high = m > 1.4142135623730951
-    m = np.where(high, 0.5 * m, m)
-    k = np.where(high, exponent + 1.0, exponent)
-    f = m - 1.0
-    s = f / (2.0 + f)
+    """log x for normal float32 x in (0, 1]."""
+    bits = np.asarray(x, dtype=np.float32).view(np.uint32)
+    m = ((bits & np.uint32(0x007FFFFF)) | np.uint32(0x3F800000)).view(np.float32)
+    exponent = ((bits >> np.uint32(23)).astype(np.int32) - 127).astype(np.float32)
+    high = m > _F(1.41421356)
+    m = np.where(high, _F(0.5) * m, m)
+    k = np.where(high, exponent + _F(1.0), exponent)
+    f = m - _F(1.0)
+    s = f / (_F(2.0) + f)
     z = s * s
     w = z * z
-    r = z * (_LG[0] + w * (_LG[2] + w * (_LG[4] + w * _LG[6]))) + w * (_LG[1] + w * (_LG[3] + w * _LG[5]))
-    hfsq = 0.5 * f * f
-    return k * 6.93147180369123816490e-01 - ((hfsq - (s * (hfsq + r) + k * 1.90821492927058770002e-10)) - f)
+    r = z * (_LG[0] + w * _LG[2]) + w * (_LG[1] + w * _LG[3])
+    hfsq = _F(0.5) * f * f
+    return k * _LN2_HI - ((hfsq - (s * (hfsq + r) + k * _LN2_LO)) - f)
 
 
 def cos_sin_turn(t):
-    """cos and sin of 2 pi t for t in [0, 1]."""
-    q = np.floor(4.0 * t + 0.5)
-    r = t - 0.25 * q
-    x = r * _TWO_PI_HI + r * _TWO_PI_LO
+    """cos and sin of 2 pi t for float32 t in [0, 1]."""
+    t = np.asarray(t, dtype=np.float32)
+    q = np.floor(_F(4.0) * t + _F(0.5))
+    r = t - _F(0.25) * q
+    x = r * _TWO_PI
     z = x * x
-    sin_x = x + (z * x) * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * _S[5])))))
-    hz = 0.5 * z
-    w = 1.0 - hz
-    cos_x = w + (((1.0 - w) - hz) + z * (z * (_C[0] + z * (_C[1] + z * (_C[2] + z * (_C[3] + z * (_C[4] + z * _C[5])))))))
-    quadrant = q - 4.0 * np.floor(0.25 * q)
-    odd = (quadrant == 1.0) | (quadrant == 3.0)
-    c = np.where((quadrant == 1.0) | (quadrant == 2.0), -1.0, 1.0) * np.where(odd, sin_x, cos_x)
-    s = np.where(quadrant >= 2.0, -1.0, 1.0) * np.where(odd, cos_x, sin_x)
+    sin_x = ((_S[2] * z + _S[1]) * z + _S[0]) * z * x + x
+    cos_x = ((_C[2] * z + _C[1]) * z + _C[0]) * z * z - _F(0.5) * z + _F(1.0)
+    quadrant = q - _F(4.0) * np.floor(_F(0.25) * q)
+    odd = (quadrant == 1) | (quadrant == 3)
+    c = np.where((quadrant == 1) | (quadrant == 2), _F(-1.0), _F(1.0)) * np.where(odd, sin_x, cos_x)
+    s = np.where(quadrant >= 2, _F(-1.0), _F(1.0)) * np.where(odd, cos_x, sin_x)
     return c, s
 
 
