@@ -30,21 +30,39 @@ void AnnealedParticleFilter::reset(const RowMatrixXd& particles) {
 }
 
 double AnnealedParticleFilter::beta_for_survival(const Eigen::VectorXd& loglik, double rate) {
-  const double top = loglik.maxCoeff();
   const double n = static_cast<double>(loglik.size());
-  auto survival = [&](double beta) {
-    const Eigen::ArrayXd w = (beta * (loglik.array() - top)).exp();
-    return w.sum() * w.sum() / (n * w.square().sum());
+  const Eigen::ArrayXd d = loglik.array() - loglik.maxCoeff();  // <= 0
+  // Survival (sum w)^2 / (n sum w^2), w = exp(beta d), less the rate, and its derivative in x = log beta.
+  // Exponents below -700 are raised to it: exp(-700) ~ 1e-304 changes no sum that holds the best
+  // particle's 1, and exp's subnormal results cost six times a normal pass (beta = 1e6).
+  auto excess = [&](double x, double& slope) {
+    const double beta = std::exp(x);
+    const Eigen::ArrayXd w = (beta * d).max(-700.0).exp();
+    const double s1 = w.sum(), s2 = w.square().sum(), a1 = (w * d).sum(), a2 = (w.square() * d).sum();
+    slope = beta * 2.0 * s1 * (a1 * s2 - s1 * a2) / (n * s2 * s2);
+    return s1 * s1 / (n * s2) - rate;
   };
-  // Survival falls monotonically from 1 (beta = 0); bisect log(beta).
-  double lo = std::log(1e-6), hi = std::log(1e6);
-  if (survival(std::exp(hi)) > rate) return std::exp(hi);  // (nearly) equal likelihoods
-  if (survival(std::exp(lo)) < rate) return std::exp(lo);
-  for (int it = 0; it < 60; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (survival(std::exp(mid)) > rate ? lo : hi) = mid;
+  double lo = std::log(1e-6), hi = std::log(1e6), slope;
+  if (excess(hi, slope) > 0) return std::exp(hi);  // (nearly) equal likelihoods
+  if (excess(lo, slope) < 0) return std::exp(lo);
+  // Survival falls monotonically from 1 (beta = 0): Newton's method on log beta, kept inside the bracket
+  // (a step that would leave it bisects instead), to 1e-12 in log beta. It starts where survival would
+  // equal the rate for normally distributed log-likelihoods, exp(-beta^2 var), and takes a handful of
+  // passes over the weights instead of the 60 of bisection (this runs between the layers, on one thread).
+  const double var = d.square().mean() - d.mean() * d.mean();
+  double x = var > 0 ? 0.5 * std::log(-std::log(rate) / var) : 0.5 * (lo + hi);
+  if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
+  for (int it = 0; it < 100; ++it) {
+    const double e = excess(x, slope);
+    if (e == 0) break;
+    (e > 0 ? lo : hi) = x;
+    double next = x - e / slope;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    const bool converged = std::abs(next - x) < 1e-12;
+    x = next;
+    if (converged || hi - lo < 1e-12) break;
   }
-  return std::exp(0.5 * (lo + hi));
+  return std::exp(x);
 }
 
 void AnnealedParticleFilter::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i,

@@ -168,25 +168,42 @@ def _resample(weights, n, u0):
 
 
 def beta_for_survival(loglik, rate):
-    """Bisection on log(beta) so that ESS / N of exp(beta (l - max l)) equals rate."""
-    top, n = loglik.max(), len(loglik)
+    """Newton's method on log(beta), inside a bisection bracket, so that ESS / N of exp(beta (l - max l))
+    equals rate (as the core)."""
+    n = len(loglik)
+    d = loglik - loglik.max()
 
-    def survival(beta):
-        w = np.exp(beta * (loglik - top))
-        return w.sum() ** 2 / (n * (w * w).sum())
+    def excess(x):
+        beta = np.exp(x)
+        w = np.exp(np.maximum(beta * d, -700.0))
+        s1, s2, a1, a2 = w.sum(), (w * w).sum(), (w * d).sum(), (w * w * d).sum()
+        return s1 * s1 / (n * s2) - rate, beta * 2.0 * s1 * (a1 * s2 - s1 * a2) / (n * s2 * s2)
 
     lo, hi = np.log(1e-6), np.log(1e6)
-    if survival(np.exp(hi)) > rate:
+    if excess(hi)[0] > 0:
         return np.exp(hi)
-    if survival(np.exp(lo)) < rate:
+    if excess(lo)[0] < 0:
         return np.exp(lo)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if survival(np.exp(mid)) > rate:
-            lo = mid
+    var = (d * d).mean() - d.mean() ** 2
+    x = 0.5 * np.log(-np.log(rate) / var) if var > 0 else 0.5 * (lo + hi)
+    if not lo < x < hi:
+        x = 0.5 * (lo + hi)
+    for _ in range(100):
+        e, slope = excess(x)
+        if e == 0:
+            break
+        if e > 0:
+            lo = x
         else:
-            hi = mid
-    return np.exp(0.5 * (lo + hi))
+            hi = x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = x - e / slope
+        nxt = step if lo < step < hi else 0.5 * (lo + hi)
+        converged = abs(nxt - x) < 1e-12
+        x = nxt
+        if converged or hi - lo < 1e-12:
+            break
+    return np.exp(x)
 
 
 def _propagate(parents, shift, scale, frame, iteration, streams, valid_fn, max_redraws):
