@@ -24,7 +24,7 @@ class AnnealedParticleFilter : public Tracker {
   std::string name() const override { return "apf"; }
   int particle_count() const override { return options_.particles(); }
   const ApfOptions& options() const { return options_; }
-  // The beta whose weights exp(beta (l - max l)) have effective sample size `rate` * N (bisection).
+  // The beta whose weights exp(beta (l - max l)) have effective sample size `rate` * N (Newton on log beta).
   static double beta_for_survival(const Eigen::VectorXd& loglik, double rate);
 
  protected:
