@@ -3,8 +3,9 @@
 // libm version. Here they are fdlibm's logf and Cephes' sinf/cosf polynomials (errors below 2 ulp of a
 // float, tested), written without branches so that the compiler vectorises them, from IEEE operations
 // only: each ISA variant and the NumPy reference (reference/trackers.py) give the same bits. Single
-// precision takes half the vector lanes' time of double for the divider-bound log and square root, and
-// the normals' relative error (about 1e-7) is far below anything a search can notice.
+// precision puts twice the lanes in a vector and divides and takes square roots faster (the log and the
+// radius are divider-bound); the normals' relative error, about 1e-7, is far below anything a search
+// can notice.
 #include "swarmtrack/normals.hpp"
 
 #include <cmath>
