@@ -119,7 +119,9 @@ bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, do
 void Tracker::score_block(const double* const* q, int count, char* valid, double* loglik,
                           double& likelihood_seconds) const {
   using clock = std::chrono::steady_clock;
-  Workspace ws[kScoreBlock];
+  // This thread's scratch, built once: constructing 16 workspaces per call cost about 140 ns (forward
+  // kinematics overwrites everything later read).
+  thread_local Workspace ws[kScoreBlock];
   int posed = 0, passed = 0;
   for (int k = 0; k < count; ++k) valid[k] = within_limits(model_, q[k]);
   const auto t0 = clock::now();

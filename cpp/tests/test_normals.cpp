@@ -50,8 +50,8 @@ TEST(Normals, CosSinOfTurnsAreWithinTwoUlpsOfAFloat) {
     const long double ec = std::cos(a), es = std::sin(a);
     worst = std::max(worst, std::abs(static_cast<double>(ec)) > 1e-2 ? ulps(c, ec) : 0.0);
     worst = std::max(worst, std::abs(static_cast<double>(es)) > 1e-2 ? ulps(s, es) : 0.0);
-    EXPECT_NEAR(std::abs(static_cast<double>(c) - static_cast<double>(ec)), 0.0, 2e-7);
-    EXPECT_NEAR(std::abs(static_cast<double>(s) - static_cast<double>(es)), 0.0, 2e-7);
+    EXPECT_NEAR(c, static_cast<double>(ec), 2e-7);
+    EXPECT_NEAR(s, static_cast<double>(es), 2e-7);
   }
   EXPECT_LE(worst, 2.0);
 }
