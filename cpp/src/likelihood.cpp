@@ -88,7 +88,7 @@ struct LimbView {
 
 LimbView limb_view(const outline::Lanes& L, int l) {
   return {L.u[0][0][l], L.v[0][0][l], L.u[0][1][l], L.v[0][1][l], L.u[1][0][l], L.v[1][0][l], L.u[1][1][l],
-          L.v[1][1][l], 0.5 * (L.depth[0][l] + L.depth[1][l]), L.ok[l] != 0.0};
+          L.v[1][1][l], 0.5 * (double{L.depth[0][l]} + L.depth[1][l]), L.ok[l] != 0};
 }
 
 // The kernels' input: each limb's world frame, lane by lane, the same for every camera of a call.
@@ -102,8 +102,9 @@ void limb_frames(const Workspace& ws, outline::Frames& F) {
     }
   }
   for (int i = 0; i < 12; ++i) {  // fixed-size copies, inlined (a library call each costs more)
-    double* row = i < 9 ? F.R[i] : F.t[i - 9];
-    for (int k = 1; k < outline::kCamerasPerCall; ++k) std::memcpy(row + k * kLimbs, row, kLimbs * sizeof(double));
+    float* row = i < 9 ? F.R[i] : F.t[i - 9];
+    for (int k = 1; k < outline::kCamerasPerCall; ++k) std::memcpy(row + k * kLimbs, row, kLimbs * sizeof(float));
+    std::memset(row + outline::kLanes, 0, (outline::kLaneSlots - outline::kLanes) * sizeof(float));  // finite padding
   }
 }
 
@@ -173,7 +174,7 @@ CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& map
       // A grid crossing the image border (rare): its columns one chunk at a time, checked per sample.
       constexpr int kChunk = 64;
       std::int32_t limb[kChunk], column[kChunk];
-      double fixed[4][kChunk];
+      float fixed[4][kChunk];
       for (int j0 = 0; j0 < nw; j0 += kChunk) {
         const int count = std::min(kChunk, nw - j0);
         for (int k = 0; k < count; ++k) limb[k] = l, column[k] = j0 + k;
@@ -345,7 +346,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     // Silhouette grid columns are set up by the vector kernel in chunks of kChunk.
     constexpr int kChunk = 128;
     std::int32_t column_lane[kChunk], column_j[kChunk];
-    double fixed[4][kChunk];
+    float fixed[4][kChunk];
     int pending = 0;
     auto add_columns = [&] {
       outline::columns(L, {pending, column_lane, column_j, fixed[0], fixed[1], fixed[2], fixed[3]});

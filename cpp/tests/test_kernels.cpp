@@ -20,8 +20,8 @@ namespace {
 void random_scene(std::mt19937_64& rng, outline::Params& p, outline::Frames& F) {
   std::uniform_real_distribution<double> u(-1, 1);
   p = outline::Params{};
-  p.lanes = outline::kLanes;
-  for (int l = 0; l < outline::kLanes; ++l) {
+  p.lanes = outline::kLaneSlots;
+  for (int l = 0; l < outline::kLaneSlots; ++l) {
     p.fx[l] = 800 + 200 * u(rng), p.fy[l] = p.fx[l] * (1 + 0.01 * u(rng)), p.cx[l] = 322 + 5 * u(rng);
     p.cy[l] = 244 + 5 * u(rng), p.alpha[l] = 0.001 * u(rng), p.k1[l] = -0.25 + 0.05 * u(rng), p.k2[l] = 0.1 * u(rng);
     p.p1[l] = 0.001 * u(rng), p.p2[l] = 0.001 * u(rng), p.k3[l] = 0.01 * u(rng), p.max_r2[l] = 1.5;
@@ -63,12 +63,12 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
       ASSERT_EQ(0, std::memcmp(&a, &c, sizeof a)) << "trial " << trial;
     }
     std::vector<std::int32_t> limb, j;
-    for (int l = 0; l < outline::kLanes; ++l) {
+    for (int l = 0; l < outline::kLaneSlots; ++l) {
       usable += a.ok[l] != 0;
       for (int k = 0; k < a.grid_nw[l] && k < 50; ++k) limb.push_back(l), j.push_back(k);
     }
     const int n = static_cast<int>(limb.size());
-    std::vector<double> out[3];
+    std::vector<float> out[3];
     for (int v = 0; v < 3; ++v) {
       out[v].assign(4 * n, 0.0);
       const outline::Columns cols{n, limb.data(), j.data(), out[v].data(), out[v].data() + n, out[v].data() + 2 * n,
@@ -97,7 +97,7 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
     outline::Frames F;
     random_scene(rng, p, F);
     if (trial % 3 == 1)  // wider grids: more than 16 columns a limb
-      for (double& g : p.inv_grid_step) g = 1 / 2.5;
+      for (float& g : p.inv_grid_step) g = 1 / 2.5f;
     outline::Lanes L{};
     outline::isa_v2::outline(p, F, L);
     // The expected lines: columns() of every usable lane whose grid lies inside, in order.
@@ -108,7 +108,7 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
       const int nw = static_cast<int>(L.grid_nw[l]);
       std::vector<std::int32_t> limb(nw, l), j(nw);
       for (int k = 0; k < nw; ++k) j[k] = k;
-      std::vector<double> f(4 * nw);
+      std::vector<float> f(4 * nw);
       outline::isa_v2::columns(L, {nw, limb.data(), j.data(), f.data(), f.data() + nw, f.data() + 2 * nw, f.data() + 3 * nw});
       for (int k = 0; k < nw; ++k) {
         for (int q = 0; q < 4; ++q) want[q].push_back(static_cast<std::int32_t>(f[q * nw + k]));

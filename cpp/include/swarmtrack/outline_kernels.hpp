@@ -2,8 +2,11 @@
 // of its cone, its two edge sample lines and the size of its silhouette grid; then the grid's columns.
 //
 // Data are laid out one lane per (camera, limb) (structure of arrays) and the loops have no branches, so
-// the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes are 5 whole vectors of 8
-// doubles (one lane per limb and camera left 12-lane vectors, 17% of them padding, per camera).
+// the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes, computed as 3 vectors of 16
+// floats. Single precision: these loops are bound by the divider and the square root, which take about
+// half as long per vector in float as in double, and a vector holds twice the lanes. Positions come out
+// within about 1e-4 pixel of double precision (a thousandth of a sample step), and the NumPy reference
+// does the same float32 operations in the same order.
 // cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level (x86-64-v2, -v3 = AVX2, -v4 =
 // AVX-512) and the best one for the CPU is chosen at run time; every level performs the same IEEE
 // operations in the same order (no FMA contraction), so all give bit-identical results.
@@ -18,36 +21,38 @@ namespace swarmtrack::outline {
 constexpr int kLimbLanes = 10;       // lanes per camera: one per limb (kLimbs)
 constexpr int kCamerasPerCall = 4;
 constexpr int kLanes = kCamerasPerCall * kLimbLanes;  // lane k * kLimbLanes + l: limb l, k-th camera
-constexpr int kLaneGroup = 8;        // lanes computed are rounded up to a multiple of this
+constexpr int kLaneGroup = 16;       // lanes computed are rounded up to a multiple of this
+constexpr int kLaneSlots = (kLanes + kLaneGroup - 1) / kLaneGroup * kLaneGroup;  // array size: 48
 
-// Per lane: its camera and its limb. Lanes from `lanes` on are not computed.
+// Per lane: its camera and its limb. Lanes from `lanes` on are not computed; lanes below it that no
+// camera uses must hold finite values (zeros will do).
 struct Params {
-  double fx[kLanes], fy[kLanes], cx[kLanes], cy[kLanes], alpha[kLanes];
-  double k1[kLanes], k2[kLanes], p1[kLanes], p2[kLanes], k3[kLanes];
-  double R[9][kLanes], T[3][kLanes];  // cam_from_world, R row-major
-  double max_r2[kLanes];              // the lens model is trusted for x^2 + y^2 up to this
-  double width[kLanes], height[kLanes];  // image size, pixels
-  double inv_edge_step[kLanes], inv_grid_step[kLanes];  // 1 / sampling step in pixels
-  double cap[kLanes];                 // most samples on one line
+  float fx[kLaneSlots], fy[kLaneSlots], cx[kLaneSlots], cy[kLaneSlots], alpha[kLaneSlots];
+  float k1[kLaneSlots], k2[kLaneSlots], p1[kLaneSlots], p2[kLaneSlots], k3[kLaneSlots];
+  float R[9][kLaneSlots], T[3][kLaneSlots];  // cam_from_world, R row-major
+  float max_r2[kLaneSlots];              // the lens model is trusted for x^2 + y^2 up to this
+  float width[kLaneSlots], height[kLaneSlots];  // image size, pixels
+  float inv_edge_step[kLaneSlots], inv_grid_step[kLaneSlots];  // 1 / sampling step in pixels
+  float cap[kLaneSlots];                 // most samples on one line
   // The limb's cone length along its z, and the semi-axes (x, y) of its bottom and top end ellipses.
-  double length[kLanes], a0[kLanes], b0[kLanes], a1[kLanes], b1[kLanes];
+  float length[kLaneSlots], a0[kLaneSlots], b0[kLaneSlots], a1[kLaneSlots], b1[kLaneSlots];
   int lanes;                          // lanes in use, a multiple of kLaneGroup
 };
 
 // In: each lane's limb frame in world coordinates (world_from_limb: R row-major, t), one pose.
 struct Frames {
-  double R[9][kLanes], t[3][kLanes];
+  float R[9][kLaneSlots], t[3][kLaneSlots];
 };
 
 struct Lanes {
   // Out: contour pixels [end: 0 bottom, 1 top][side], axis depths at the ends, usable (1) or not (0).
-  double u[2][2][kLanes], v[2][2][kLanes], depth[2][kLanes], ok[kLanes];
+  float u[2][2][kLaneSlots], v[2][2][kLaneSlots], depth[2][kLaneSlots], ok[kLaneSlots];
   // Out: per side, the edge line from the bottom to the top contour point: sample count, 16.16 fixed
-  // start and step (integral doubles), and whether both ends lie inside the image (1) or not (0).
-  double edge_n[2][kLanes], edge_u0[2][kLanes], edge_v0[2][kLanes], edge_du[2][kLanes], edge_dv[2][kLanes];
-  double edge_inside[2][kLanes];
+  // start and step (integral floats), and whether both ends lie inside the image (1) or not (0).
+  float edge_n[2][kLaneSlots], edge_u0[2][kLaneSlots], edge_v0[2][kLaneSlots], edge_du[2][kLaneSlots], edge_dv[2][kLaneSlots];
+  float edge_inside[2][kLaneSlots];
   // Out: silhouette grid: samples along the limb (na) and columns across it (nw), all corners inside.
-  double grid_na[kLanes], grid_nw[kLanes], grid_inv_na[kLanes], grid_inv_nw[kLanes], grid_inside[kLanes];
+  float grid_na[kLaneSlots], grid_nw[kLaneSlots], grid_inv_na[kLaneSlots], grid_inv_nw[kLaneSlots], grid_inside[kLaneSlots];
 };
 
 // Columns of the silhouette grids: column c is column j[c] of limb limb[c]; out: 16.16 start and step.
@@ -55,7 +60,7 @@ struct Columns {
   int count = 0;
   const std::int32_t* limb = nullptr;
   const std::int32_t* j = nullptr;
-  double *u0 = nullptr, *v0 = nullptr, *du = nullptr, *dv = nullptr;
+  float *u0 = nullptr, *v0 = nullptr, *du = nullptr, *dv = nullptr;
 };
 
 // Where grid_lines goes on: a lane and a column of its grid.

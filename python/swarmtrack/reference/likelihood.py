@@ -30,51 +30,68 @@ class CameraModel:
         self.fx, self.fy, self.cx, self.cy, self.alpha = cam.fx, cam.fy, cam.cx, cam.cy, cam.alpha
         self.dist = np.array(cam.dist, dtype=float)
         self.R, self.T = np.array(cam.R), np.array(cam.T)
-        self.centre = -self.R.T @ self.T
         self.max_r2 = monotonic_distortion_r2(self.dist)
 
-    def project(self, X):
-        """(..., 3) world -> (..., 2) pixels, (...) usable (in front and inside the lens model's range)."""
-        c = X @ self.R.T + self.T
-        front = c[..., 2] >= MIN_DEPTH
-        z = np.where(front, c[..., 2], 1.0)
-        x, y = c[..., 0] / z, c[..., 1] / z
+    def project(self, X, Y, Z, iz, f=np.float64):
+        """Pixels u, v of camera-frame points (X, Y, Z) with iz = 1 / Z, and whether they are usable (in
+        front, inside the lens model's range), in the core kernel's operations and order in dtype f."""
+        k1, k2, p1, p2, k3 = (f(k) for k in self.dist)
+        two = f(2)
+        x, y = X * iz, Y * iz
         r2 = x * x + y * y
-        k1, k2, p1, p2, k3 = self.dist
-        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-        uv = np.stack([self.fx * (xd + self.alpha * yd) + self.cx, self.fy * yd + self.cy], axis=-1)
-        return uv, front & (r2 <= self.max_r2), c[..., 2]
+        radial = f(1) + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + two * p1 * x * y + p2 * (r2 + two * x * x)
+        yd = y * radial + p1 * (r2 + two * y * y) + two * p2 * x * y
+        u = f(self.fx) * (xd + f(self.alpha) * yd) + f(self.cx)
+        v = f(self.fy) * yd + f(self.cy)
+        return u, v, (Z >= f(MIN_DEPTH)) & (r2 <= f(self.max_r2))
 
 
-def limb_views(frames, limbs, cone_lengths, cam):
-    """Contour end points of every limb: a0, a1 (bottom), b0, b1 (top) as (n, 10, 2), depths, usable."""
-    R, t = frames[:, :, :3, :3], frames[:, :, :3, 3]          # (n, 10, 3, 3), (n, 10, 3)
+def limb_views(frames, limbs, cone_lengths, cam, f=np.float64):
+    """Contour end points of every limb: a0, a1 (bottom), b0, b1 (top) as (n, 10, 2), axis depths at
+    both ends, usable. The operations of the core's outline kernel in its order; in float32 (f) they
+    are its results to the bit."""
+    R, t = frames[:, :, :3, :3].astype(f), frames[:, :, :3, 3].astype(f)   # (n, 10, 3, 3), (n, 10, 3)
+    Rc, Tc = cam.R.astype(f), cam.T.astype(f)
+
+    def to_camera(w):  # a world vector (..., 3) in camera coordinates
+        return [Rc[r, 0] * w[..., 0] + Rc[r, 1] * w[..., 1] + Rc[r, 2] * w[..., 2] for r in range(3)]
+
+    X, Y, Z = to_camera(R[..., 0]), to_camera(R[..., 1]), to_camera(R[..., 2])
+    origin = [o + Tc[r] for r, o in enumerate(to_camera(t))]
     ends, depth, ok = [], [], np.ones(frames.shape[:2], dtype=bool)
-    for e, radius_col in ((0, 0), (1, 1)):
-        centre = t + (cone_lengths * e)[None, :, None] * R[..., 2]
-        view = centre - cam.centre
-        a = limbs[:, radius_col] * limbs[:, 2]
-        b = limbs[:, radius_col] * limbs[:, 3]
-        dx = np.einsum("nlk,nlk->nl", R[..., 0], view)
-        dy = np.einsum("nlk,nlk->nl", R[..., 1], view)
-        ct, st = dy * a, -dx * b
-        norm = np.hypot(ct, st)
-        safe = np.where(norm > 0, norm, 1.0)
-        ct, st = np.where(norm > 0, ct / safe, 1.0), np.where(norm > 0, st / safe, 0.0)
-        offset = (a * ct)[..., None] * R[..., 0] + (b * st)[..., None] * R[..., 1]
-        plus, ok_p, _ = cam.project(centre + offset)
-        minus, ok_m, _ = cam.project(centre - offset)
-        ok &= ok_p & ok_m
-        ends += [plus, minus]
-        depth.append((centre @ cam.R.T + cam.T)[..., 2])
+    one, min_depth = f(1), f(MIN_DEPTH)
+    for e in (0, 1):
+        s = np.asarray(cone_lengths, dtype=f) if e else np.zeros(len(cone_lengths), dtype=f)
+        a = (limbs[:, e] * limbs[:, 2]).astype(f)
+        b = (limbs[:, e] * limbs[:, 3]).astype(f)
+        c = [origin[r] + s * Z[r] for r in range(3)]
+        # The viewing ray is tangent to the end ellipse (a cos t, b sin t) where (cos t, sin t) ~ (dy a, -dx b).
+        dx = X[0] * c[0] + X[1] * c[1] + X[2] * c[2]
+        dy = Y[0] * c[0] + Y[1] * c[1] + Y[2] * c[2]
+        ct0, st0 = dy * a, -dx * b
+        n2 = ct0 * ct0 + st0 * st0
+        inv = one / np.sqrt(np.where(n2 > 0, n2, one))
+        ct, st = np.where(n2 > 0, ct0 * inv, one), np.where(n2 > 0, st0 * inv, f(0))
+        o = [a * ct * X[r] + b * st * Y[r] for r in range(3)]
+        z0, z1 = c[2] + o[2], c[2] - o[2]
+        s0, s1 = np.where(z0 >= min_depth, z0, one), np.where(z1 >= min_depth, z1, one)
+        inv01 = one / (s0 * s1)
+        u0, v0, ok0 = cam.project(c[0] + o[0], c[1] + o[1], z0, s1 * inv01, f)
+        u1, v1, ok1 = cam.project(c[0] - o[0], c[1] - o[1], z1, s0 * inv01, f)
+        ok &= ok0 & ok1
+        ends += [np.stack([u0, v0], axis=-1), np.stack([u1, v1], axis=-1)]
+        depth.append(c[2])
     return ends, depth, ok
 
 
-def _count(length, step, cap):
-    # The core multiplies by reciprocals (its divider is its bottleneck); the same operations here.
-    return np.clip(np.ceil(length * (1.0 / step)), 1, cap).astype(np.int64)
+def _count(length, inv_step, cap):
+    """Samples at one per step on a length (the core multiplies by 1 / step: its divider is its bottleneck)."""
+    return np.clip(np.ceil(length * inv_step), 1, cap)
+
+
+def _length(d):
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
 def _lookup(map_, U, V):
@@ -99,11 +116,14 @@ def _inside_quad(quad, u, v):
 
 
 def _samples_on_segments(p0, p1, counts):
-    """n samples at the centres of n equal steps along each segment, stepped in 16.16 fixed point as
-    the core does: F_k = floor((start + 0.5) 2^16) + k floor(step 2^16 + 1/2). Returns pose index, t, U, V, u, v."""
-    step = (p1 - p0) * (1.0 / counts[:, None])
-    F0 = np.floor((p0 + 0.5 * step + 0.5) * 65536.0).astype(np.int64)
-    dF = np.floor(step * 65536.0 + 0.5).astype(np.int64)
+    """counts (float32) samples at the centres of equal steps along each float32 segment, stepped in
+    16.16 fixed point as the core does: F_k = floor((start + step / 2 + 1/2) 2^16) + k floor(step 2^16 + 1/2),
+    in float32 up to the integer steps. Returns pose index, t, U, V, u, v."""
+    f = np.float32
+    step = (p1 - p0) * (f(1) / counts)[:, None]
+    F0 = np.floor((p0 + f(0.5) * step + f(0.5)) * f(65536)).astype(np.int64)
+    dF = np.floor(step * f(65536) + f(0.5)).astype(np.int64)
+    counts = counts.astype(np.int64)
     owner = np.repeat(np.arange(len(counts)), counts)
     k = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
     n = counts[owner]
@@ -127,9 +147,13 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
         emap, smap = np.asarray(edge_maps[c]), np.asarray(silhouette_maps[c])
         H, W = emap.shape
         cap = int(np.ceil(2 * np.hypot(W, H) / min(edge_step_px, silhouette_grid_px)))
-        (a0, a1, b0, b1), (za, zb), ok = limb_views(frames, limbs, cone, cam)
-        quads = np.stack([a0, b0, b1, a1], axis=2)                     # (n, 10, 4, 2)
+        (a0, a1, b0, b1), (za, zb), ok = limb_views(frames, limbs, cone, cam, np.float32)
+        # Self-occlusion tests in double, as in the core.
+        quads = np.stack([a0, b0, b1, a1], axis=2).astype(float)       # (n, 10, 4, 2)
+        za, zb = za.astype(float), zb.astype(float)
         mean_depth = 0.5 * (za + zb)
+        f = np.float32
+        inv_edge_step, inv_grid_step, cap32 = f(1.0 / edge_step_px), f(1.0 / silhouette_grid_px), f(cap)
         sums = {"edge": np.zeros(n, dtype=np.int64), "sil": np.zeros(n, dtype=np.int64)}
         counts = {"edge": np.zeros(n), "sil": np.zeros(n)}
 
@@ -163,18 +187,18 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
             dA, dB = za[good, limb], zb[good, limb]
             if use_edges:
                 for p0, p1 in ((A0, B0), (A1, B1)):
-                    cnt = _count(np.hypot(*(p1 - p0).T), edge_step_px, cap)
+                    cnt = _count(_length(p1 - p0), inv_edge_step, cap32)
                     owner, t, U, V, u, v = _samples_on_segments(p0, p1, cnt)
                     accumulate("edge", emap, good[owner], limb, U, V, u, v, dA[owner] + t * (dB[owner] - dA[owner]))
             if use_silhouettes:
-                length = np.hypot(*(0.5 * (B0 + B1 - A0 - A1)).T)
-                width = 0.5 * (np.hypot(*(A0 - A1).T) + np.hypot(*(B0 - B1).T))
-                na = _count(length, silhouette_grid_px, cap)
-                nw = _count(width, silhouette_grid_px, cap)
+                na = _count(_length(f(0.5) * (B0 + B1 - A0 - A1)), inv_grid_step, cap32)
+                nw = _count(f(0.5) * (_length(A0 - A1) + _length(B0 - B1)), inv_grid_step, cap32)
                 # Column j along the limb at s = (j + 0.5) / nw across it, from the bottom edge to the top
                 # edge, with na samples each (the grid of the core, stepped along the limb).
-                col_owner = np.repeat(np.arange(len(nw)), nw)
-                s_ = (np.arange(nw.sum()) - np.repeat(np.cumsum(nw) - nw, nw) + 0.5) * (1.0 / nw[col_owner])
+                nw_int = nw.astype(np.int64)
+                col_owner = np.repeat(np.arange(len(nw)), nw_int)
+                j = (np.arange(nw_int.sum()) - np.repeat(np.cumsum(nw_int) - nw_int, nw_int)).astype(f)
+                s_ = (j + f(0.5)) * (f(1) / nw)[col_owner]
                 bottom = A0[col_owner] + s_[:, None] * (A1 - A0)[col_owner]
                 top = B0[col_owner] + s_[:, None] * (B1 - B0)[col_owner]
                 owner, t, U, V, u, v = _samples_on_segments(bottom, top, na[col_owner])
