@@ -45,13 +45,14 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
-# The likelihood's vectorised kernels (cpp/kernels), compiled once per x86-64 level and chosen at run
-# time (outline_dispatch.cpp); -fno-trapping-math lets the compiler turn their selects into vector
-# blends and changes no result.
+# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles), compiled once
+# per x86-64 level and chosen at run time (kernel_dispatch.cpp); -fno-trapping-math lets the compiler
+# turn their selects into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
+file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
 if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   foreach(level v2 v3 v4)
-    add_library(swarmtrack_kernels_${level} OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/outline_kernels.cpp)
+    add_library(swarmtrack_kernels_${level} OBJECT ${SWARMTRACK_KERNEL_SOURCES})
     target_include_directories(swarmtrack_kernels_${level} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
     target_compile_options(swarmtrack_kernels_${level} PRIVATE ${SWARMTRACK_KERNEL_FLAGS} -march=x86-64-${level})
     target_compile_definitions(swarmtrack_kernels_${level} PRIVATE SWARMTRACK_ISA=isa_${level})
@@ -59,7 +60,7 @@ if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   endforeach()
   target_compile_definitions(swarmtrack_core PUBLIC SWARMTRACK_OUTLINE_PER_LEVEL)  # the tests compare levels
 else()
-  add_library(swarmtrack_kernels_portable OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/outline_kernels.cpp)
+  add_library(swarmtrack_kernels_portable OBJECT ${SWARMTRACK_KERNEL_SOURCES})
   target_include_directories(swarmtrack_kernels_portable PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
   target_compile_options(swarmtrack_kernels_portable PRIVATE ${SWARMTRACK_KERNEL_FLAGS})
   target_compile_definitions(swarmtrack_kernels_portable PRIVATE SWARMTRACK_ISA=isa_portable)

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "swarmtrack/angle_kernels.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
@@ -15,26 +16,25 @@ using Eigen::Vector3d;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// sin(a) and cos(a) in one call: glibc's sincos runs the same code as its sin and cos and returns exactly
-// their values (GCC already merges some sin/cos pairs into sincos on its own; not those of euler_inverse).
-inline void sin_cos(double a, double& s, double& c) {
-#ifdef __GLIBC__
-  ::sincos(a, &s, &c);
-#else
-  s = std::sin(a), c = std::cos(a);
-#endif
-}
-
 // Rotations about one axis, as post-multiplications of a frame: R Rx(a), R Ry(a), R Rz(a) change only two
 // columns. The sums are those of the full 3x3 product less its exact zero terms, so the result is the
 // product's to the bit (up to the sign of an exact zero), at a fraction of the work.
 struct CosSin {
   double c, s;
 };
-CosSin cos_sin(double a) {
-  CosSin r;
-  sin_cos(a, r.s, r.c);
-  return r;
+CosSin operator-(CosSin a) { return {a.c, -a.s}; }  // the negative angle's
+CosSin cos_sin(double a) { return {std::cos(a), std::sin(a)}; }
+
+// The cos and sin of every pose parameter (the translations' go unused), vectorised (angle_kernels.hpp);
+// the C library's for angles the kernel does not take.
+void pose_cos_sin(const double* q, CosSin* out) {
+  double angle[angles::kLanes] = {}, c[angles::kLanes], s[angles::kLanes];
+  std::copy_n(q, kDof, angle);
+  const bool all_reduced = angles::cos_sin(angle, c, s);
+  for (int d = 0; d < kDof; ++d) out[d] = {c[d], s[d]};
+  if (!all_reduced)
+    for (int d = 0; d < kDof; ++d)
+      if (!(std::fabs(q[d]) <= angles::kMaxAngle)) out[d] = cos_sin(q[d]);
 }
 void turn_x(Matrix3d& R, CosSin a) {  // R [1 0 0; 0 c -s; 0 s c]
   const Vector3d y = R.col(1), z = R.col(2);
@@ -56,24 +56,6 @@ Matrix3d rot_x(double a) {
 Matrix3d rot_y(double a) {
   Matrix3d m = Matrix3d::Identity();
   turn_y(m, cos_sin(a));
-  return m;
-}
-// E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c).
-Matrix3d euler_inverse(double a, double b, double c) {
-  Matrix3d m = rot_y(-b);
-  turn_x(m, cos_sin(-a));
-  turn_z(m, cos_sin(-c));
-  return m;
-}
-// The same with a zero angle, whose rotation is the identity: E(0, b, c)^-1 and E(a, b, 0)^-1.
-Matrix3d euler_inverse_yz(double b, double c) {
-  Matrix3d m = rot_y(-b);
-  turn_z(m, cos_sin(-c));
-  return m;
-}
-Matrix3d euler_inverse_xy(double a, double b) {
-  Matrix3d m = rot_y(-b);
-  turn_x(m, cos_sin(-a));
   return m;
 }
 // A sign flip of two axes (a rotation by pi): the product with its diagonal matrix, exactly.
@@ -98,12 +80,27 @@ RigidFrame flipped(RigidFrame f, int keep) {
 RigidFrame translate_z(const RigidFrame& f, double z) { return {f.R, f.t + f.R.col(2) * z}; }
 RigidFrame translate_y(const RigidFrame& f, double y) { return {f.R, f.t + f.R.col(1) * y}; }
 // parent · [Ry(a) | 0] and parent · [Rx(a) | 0]
-RigidFrame turned_y(RigidFrame f, double a) {
-  turn_y(f.R, cos_sin(a));
+RigidFrame turned_y(RigidFrame f, CosSin a) {
+  turn_y(f.R, a);
   return f;
 }
 RigidFrame turned_x(RigidFrame f, CosSin a) {
   turn_x(f.R, a);
+  return f;
+}
+// parent · [E(a, b, c)^-1 | 0] with E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c): three
+// one-axis turns of the parent (a third of the work of building E^-1 and multiplying by it).
+RigidFrame turned_euler_inverse(RigidFrame f, CosSin a, CosSin b, CosSin c) {
+  turn_y(f.R, -b), turn_x(f.R, -a), turn_z(f.R, -c);
+  return f;
+}
+// The same with a zero angle, whose rotation is the identity: E(0, b, c)^-1 and E(a, b, 0)^-1.
+RigidFrame turned_euler_inverse_yz(RigidFrame f, CosSin b, CosSin c) {
+  turn_y(f.R, -b), turn_z(f.R, -c);
+  return f;
+}
+RigidFrame turned_euler_inverse_xy(RigidFrame f, CosSin a, CosSin b) {
+  turn_y(f.R, -b), turn_x(f.R, -a);
   return f;
 }
 Vector3d along_z(const RigidFrame& f, double z) { return f.t + z * f.R.col(2); }
@@ -250,24 +247,26 @@ void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) 
   // Each line is the product the notes give, term by term; the elementary rotations and the one-axis
   // translations skip the product's exact zero terms (see turn_x).
   static const CosSin minus_quarter = cos_sin(-kPi / 2), plus_quarter = cos_sin(kPi / 2);  // Rx(-+pi/2)
+  CosSin a[kDof];
+  pose_cos_sin(q, a);
   RigidFrame P;
   P.R = Matrix3d::Identity();
-  turn_z(P.R, cos_sin(q[2])), turn_x(P.R, cos_sin(q[0])), turn_y(P.R, cos_sin(q[1]));
+  turn_z(P.R, a[2]), turn_x(P.R, a[0]), turn_y(P.R, a[1]);
   P.t = Vector3d(q[3], q[4], q[5]);
   const RigidFrame hips = flipped(P, 1);  // Ry(pi)
-  const RigidFrame lth = rotate(translate_y(hips, L[1]), euler_inverse(q[6], q[7], q[8]));
-  const RigidFrame lsh = turned_y(translate_z(lth, L[2]), -q[9]);
-  const RigidFrame rth = rotate(translate_y(hips, -L[5]), euler_inverse(q[10], q[11], q[12]));
-  const RigidFrame rsh = turned_y(translate_z(rth, L[6]), -q[13]);
+  const RigidFrame lth = turned_euler_inverse(translate_y(hips, L[1]), a[6], a[7], a[8]);
+  const RigidFrame lsh = turned_y(translate_z(lth, L[2]), -a[9]);
+  const RigidFrame rth = turned_euler_inverse(translate_y(hips, -L[5]), a[10], a[11], a[12]);
+  const RigidFrame rsh = turned_y(translate_z(rth, L[6]), -a[13]);
   const RigidFrame chest = flipped(P, 0);  // Rx(pi)
-  const RigidFrame th = translate_z(rotate(chest, euler_inverse_yz(q[26], q[27])), -L[0]);
-  const RigidFrame lcl = translate_z(rotate(turned_x(th, minus_quarter), euler_inverse_xy(q[14], q[15])), -L[9]);
-  const RigidFrame lua = rotate(rotate(lcl, rarm()), euler_inverse(q[16], q[17], q[18]));
-  const RigidFrame lfa = turned_y(translate_z(lua, -L[10]), -q[19]);
-  const RigidFrame rcl = translate_z(rotate(turned_x(th, plus_quarter), euler_inverse_xy(q[20], q[21])), -L[13]);
-  const RigidFrame rua = rotate(rotate(rcl, rarm()), euler_inverse(q[22], q[23], q[24]));
-  const RigidFrame rfa = turned_y(translate_z(rua, -L[14]), -q[25]);
-  const RigidFrame hd = rotate(flipped(th, 0), euler_inverse(q[28], q[29], q[30]));
+  const RigidFrame th = translate_z(turned_euler_inverse_yz(chest, a[26], a[27]), -L[0]);
+  const RigidFrame lcl = translate_z(turned_euler_inverse_xy(turned_x(th, minus_quarter), a[14], a[15]), -L[9]);
+  const RigidFrame lua = turned_euler_inverse(rotate(lcl, rarm()), a[16], a[17], a[18]);
+  const RigidFrame lfa = turned_y(translate_z(lua, -L[10]), -a[19]);
+  const RigidFrame rcl = translate_z(turned_euler_inverse_xy(turned_x(th, plus_quarter), a[20], a[21]), -L[13]);
+  const RigidFrame rua = turned_euler_inverse(rotate(rcl, rarm()), a[22], a[23], a[24]);
+  const RigidFrame rfa = turned_y(translate_z(rua, -L[14]), -a[25]);
+  const RigidFrame hd = turned_euler_inverse(flipped(th, 0), a[28], a[29], a[30]);
 
   ws.limb = {P, lth, lsh, rth, rsh, lua, lfa, rua, rfa, hd};
   ws.joints[kPelvis] = P.t;

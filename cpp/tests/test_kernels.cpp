@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "swarmtrack/angle_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_sums.hpp"
 #include "swarmtrack/simd.hpp"
@@ -131,7 +132,65 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
   }
   EXPECT_GT(lines, 1000);
 }
+TEST(Kernels, AngleVariantsAreBitIdentical) {
+  if (cpu_x86_level() < 3) GTEST_SKIP() << "only one kernel variant runs on this CPU";
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 2000; ++trial) {
+    double a[angles::kLanes], c[3][angles::kLanes], s[3][angles::kLanes];
+    for (int i = 0; i < angles::kLanes; ++i) a[i] = std::ldexp(u(rng), trial % 20);  // up to 2^19
+    EXPECT_TRUE(angles::isa_v2::cos_sin(a, c[0], s[0]));
+    angles::isa_v3::cos_sin(a, c[1], s[1]);
+    ASSERT_EQ(0, std::memcmp(c[0], c[1], sizeof c[0])) << "trial " << trial;
+    ASSERT_EQ(0, std::memcmp(s[0], s[1], sizeof s[0])) << "trial " << trial;
+    if (cpu_x86_level() >= 4) {
+      angles::isa_v4::cos_sin(a, c[2], s[2]);
+      ASSERT_EQ(0, std::memcmp(c[0], c[2], sizeof c[0])) << "trial " << trial;
+      ASSERT_EQ(0, std::memcmp(s[0], s[2], sizeof s[0])) << "trial " << trial;
+    }
+  }
+}
 #endif
+
+namespace {
+// |x - exact| in units of the last place of the exact value (rounded to double).
+double ulps(double x, long double exact) {
+  const double e = std::fabs(static_cast<double>(exact));
+  return static_cast<double>(std::fabs(x - exact) / (std::nextafter(e, INFINITY) - e));
+}
+}  // namespace
+
+TEST(Kernels, AnglesAreAccurateAndSymmetric) {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const double range : {0.7, 40.0, angles::kMaxAngle}) {
+    double worst = 0;
+    for (int trial = 0; trial < 3000; ++trial) {
+      double a[angles::kLanes], minus[angles::kLanes], c[angles::kLanes], s[angles::kLanes], cm[angles::kLanes],
+          sm[angles::kLanes];
+      for (int i = 0; i < angles::kLanes; ++i) a[i] = range * u(rng), minus[i] = -a[i];
+      ASSERT_TRUE(angles::cos_sin(a, c, s));
+      angles::cos_sin(minus, cm, sm);
+      for (int i = 0; i < angles::kLanes; ++i) {
+        worst = std::max({worst, ulps(c[i], std::cos(static_cast<long double>(a[i]))),
+                          ulps(s[i], std::sin(static_cast<long double>(a[i])))});
+        ASSERT_EQ(cm[i], c[i]) << a[i];  // even and odd, to the bit
+        ASSERT_EQ(sm[i], -s[i]) << a[i];
+      }
+    }
+    // fdlibm's kernels are within 1 ulp on [-pi/4, pi/4]; the reduced argument's rounding adds up to
+    // about half an ulp, more for large angles.
+    EXPECT_LT(worst, range < 1 ? 1.1 : range < 100 ? 1.5 : 2.5) << "angles up to " << range;
+  }
+  double a[angles::kLanes] = {}, c[angles::kLanes], s[angles::kLanes];
+  ASSERT_TRUE(angles::cos_sin(a, c, s));
+  EXPECT_EQ(1.0, c[0]);
+  EXPECT_EQ(0.0, s[0]);
+  for (const double bad : {2 * angles::kMaxAngle, -1e300, std::nan("")}) {
+    a[5] = bad;
+    EXPECT_FALSE(angles::cos_sin(a, c, s)) << bad;
+  }
+}
 
 TEST(Kernels, SampleSumsMatchTheDirectSum) {
   std::mt19937_64 rng(9);
