@@ -133,6 +133,9 @@ def test_bad_input(scene, observation, body):
     wrong = st.Observation([e[:, :100].copy() for e in edge], [s[:, :100].copy() for s in sil])
     with pytest.raises(ValueError, match="camera 0: maps are 100x240, camera is 320x240"):
         lik.set_observation(wrong)
+    huge = st.Observation([np.zeros((1, 40000), np.uint8)] * 4, [np.zeros((1, 40000), np.uint8)] * 4)
+    with pytest.raises(ValueError, match="camera 0: maps are 40000x1, at most 32767 pixels a side"):
+        lik.set_observation(huge)
     with pytest.raises(ValueError, match="edge_step_px"):
         st.LikelihoodOptions(edge_step_px=0)
     # Out-of-limit poses are evaluated: the search decides what to do with them.

@@ -56,6 +56,7 @@ struct RecordingSink {
 // pixel: F = floor((u + 0.5) 2^16)). Exact integer steps make every position reproducible (the NumPy
 // reference does the same arithmetic) and cost two integer adds per sample.
 constexpr double kFixedOne = 65536.0;
+constexpr int kMaxImageSide = 32767;  // below 2^15, so positions inside an image fit 32 bits
 struct FixedLine {
   std::int64_t u0, v0, du, dv;
 };
@@ -274,6 +275,10 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
     const std::size_t P = static_cast<std::size_t>(m.width) * m.height;
     if (m.width <= 0 || m.height <= 0 || m.edge.size() != P || m.silhouette.size() != P)
       throw std::invalid_argument("set_observation: camera " + std::to_string(c) + ": malformed feature maps");
+    if (m.width > kMaxImageSide || m.height > kMaxImageSide)  // sample positions are 16.16 fixed point in 32 bits
+      throw std::invalid_argument("set_observation: camera " + std::to_string(c) + ": maps are " +
+                                  std::to_string(m.width) + "x" + std::to_string(m.height) + ", at most " +
+                                  std::to_string(kMaxImageSide) + " pixels a side are supported");
     if ((p.width > 0 && p.width != m.width) || (p.height > 0 && p.height != m.height))
       throw std::invalid_argument("set_observation: camera " + std::to_string(c) + ": maps are " +
                                   std::to_string(m.width) + "x" + std::to_string(m.height) + ", camera is " +

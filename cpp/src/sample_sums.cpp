@@ -28,7 +28,9 @@ std::uint64_t sum_scalar(const std::uint8_t* map, int width, const std::int32_t*
 SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, const std::int32_t* u0,
                                            const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
                                            const std::int32_t* n, int count) {
-  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1), w = _mm512_set1_epi32(width);
+  // The pixel index row * width + column with one 16-bit multiply-add: the row is V's upper half (V >> 16
+  // in place), the column U >> 16 in the lower half, and both, like the width, are below 2^15.
+  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1), w = _mm512_set1_epi32(width << 16 | 1);
   const __m512i low = _mm512_set1_epi32(3), byte = _mm512_set1_epi32(0xFF), full = _mm512_set1_epi32(255);
   __m512i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
   // Each lane adds at most 65025 per iteration: spilled to 64 bits every 2048 iterations, the 16 lanes
@@ -50,7 +52,7 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, c
     }
     const __mmask16 active = static_cast<__mmask16>(~idle);
     if (!active) break;  // the list is done and every lane has finished
-    const __m512i i = _mm512_add_epi32(_mm512_mullo_epi32(_mm512_srai_epi32(v, 16), w), _mm512_srai_epi32(u, 16));
+    const __m512i i = _mm512_madd_epi16(_mm512_mask_blend_epi16(0xAAAAAAAAu, _mm512_srli_epi32(u, 16), v), w);
     const __m512i word = _mm512_mask_i32gather_epi32(zero, active, _mm512_andnot_si512(low, i), map, 1);
     const __m512i value = _mm512_and_si512(_mm512_srlv_epi32(word, _mm512_slli_epi32(_mm512_and_si512(i, low), 3)), byte);
     const __m512i miss = _mm512_sub_epi32(full, value);
@@ -91,7 +93,7 @@ SWARMTRACK_AVX2 inline __m256i expand_avx2(__m256i old, const std::int32_t* p, _
 SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const std::int32_t* u0,
                                        const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
                                        const std::int32_t* n, int count) {
-  const __m256i zero = _mm256_setzero_si256(), w = _mm256_set1_epi32(width);
+  const __m256i zero = _mm256_setzero_si256(), w = _mm256_set1_epi32(width << 16 | 1);  // as in sum_avx512
   const __m256i low = _mm256_set1_epi32(3), byte = _mm256_set1_epi32(0xFF);
   __m256i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
   // 8 lanes adding at most 65025 each per iteration stay below 2^32 for 4096 iterations.
@@ -117,7 +119,7 @@ SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const
     }
     if (idle_bits == 0xFF) break;  // the list is done and every lane has finished
     const __m256i active = _mm256_xor_si256(idle, _mm256_set1_epi32(-1));
-    const __m256i i = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srai_epi32(v, 16), w), _mm256_srai_epi32(u, 16));
+    const __m256i i = _mm256_madd_epi16(_mm256_blend_epi16(_mm256_srli_epi32(u, 16), v, 0xAA), w);
     const __m256i word = _mm256_mask_i32gather_epi32(zero, reinterpret_cast<const int*>(map), _mm256_andnot_si256(low, i), active, 1);
     const __m256i value = _mm256_and_si256(_mm256_srlv_epi32(word, _mm256_slli_epi32(_mm256_and_si256(i, low), 3)), byte);
     const __m256i miss = _mm256_and_si256(_mm256_sub_epi32(byte, value), active);  // 255 - v, 0 in idle lanes

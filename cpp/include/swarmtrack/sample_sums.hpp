@@ -27,7 +27,8 @@ class SampleSums {
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 
-  // Adds n samples at pixel (U_k >> 16, V_k >> 16), U_k = u0 + k du, V_k = v0 + k dv, all inside the map.
+  // Adds n samples at pixel (U_k >> 16, V_k >> 16), U_k = u0 + k du, V_k = v0 + k dv, all inside the map
+  // (whose width and height are below 2^15).
   void add_line(std::int32_t u0, std::int32_t v0, std::int32_t du, std::int32_t dv, int n) {
     if (n <= 0) return;  // the vector pass relies on every listed line having samples
     if (count_ == kCapacity) flush();
