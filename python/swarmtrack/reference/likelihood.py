@@ -1,7 +1,8 @@
 """NumPy reference of the edge + silhouette likelihood (paper Eq. 1-3), vectorised over poses.
 
 Mirrors cpp/src/likelihood.cpp: the same contour points, sample positions, counts and rules for
-samples outside the image, behind the camera and hidden by nearer limbs.
+samples outside the image, behind the camera and hidden by nearer limbs. The limb outlines are float32,
+operation for operation as in cpp/kernels/outline_kernels.cpp, so positions agree to the bit.
 """
 from __future__ import annotations
 
