@@ -5,6 +5,8 @@
 // allocates nothing per pose (pinocchio's Model/Data split).
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 #include <array>
 #include <string>
@@ -61,8 +63,12 @@ class BodyModel {
   const PoseParameters& pose_parameters() const { return params_; }
   // Signed length of a limb's cone along its local z (the arms run along -z).
   double cone_length(int limb) const { return cone_length_[limb]; }
-  // Radius of the inscribed circular cone at fraction t in [0, 1] along the axis.
-  double inner_radius(int limb, double t) const;
+  // Radius of the inscribed circular cone at fraction t in [0, 1] along the axis (inline: the
+  // self-intersection test calls it for every limb and tested pair of every particle).
+  double inner_radius(int limb, double t) const {
+    const LimbShape& l = shape_.limbs[limb];
+    return std::min(l.x_scale, l.y_scale) * (l.bottom_radius + t * (l.top_radius - l.bottom_radius));
+  }
   bool adjacent(int a, int b) const { return adjacent_[a][b]; }
   // The non-adjacent limb pairs the self-intersection test checks.
   const std::vector<std::pair<int, int>>& tested_pairs() const { return tested_pairs_; }
