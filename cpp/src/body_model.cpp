@@ -89,7 +89,7 @@ RigidFrame turned_x(RigidFrame f, CosSin a) {
   return f;
 }
 // parent · [E(a, b, c)^-1 | 0] with E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c): three
-// one-axis turns of the parent (a third of the work of building E^-1 and multiplying by it).
+// one-axis turns of the parent (about half the arithmetic of building E^-1 and multiplying by it).
 RigidFrame turned_euler_inverse(RigidFrame f, CosSin a, CosSin b, CosSin c) {
   turn_y(f.R, -b), turn_x(f.R, -a), turn_z(f.R, -c);
   return f;
@@ -239,8 +239,8 @@ BodyModel BodyModel::default_model() {
 
 void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) {
   const auto& L = model.shape().lengths;
-  // Each line is the product the notes give, term by term; the elementary rotations and the one-axis
-  // translations skip the product's exact zero terms (see turn_x).
+  // Each line is the product the notes give; the elementary rotations (an Euler rotation is three) and
+  // the one-axis translations skip the product's exact zero terms (see turn_x).
   static const CosSin minus_quarter = cos_sin(-kPi / 2), plus_quarter = cos_sin(kPi / 2);  // Rx(-+pi/2)
   CosSin a[kDof];
   pose_cos_sin(q, a);
