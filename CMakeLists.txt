@@ -58,7 +58,7 @@ if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     target_compile_definitions(swarmtrack_kernels_${level} PRIVATE SWARMTRACK_ISA=isa_${level})
     target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_${level}>)
   endforeach()
-  target_compile_definitions(swarmtrack_core PUBLIC SWARMTRACK_OUTLINE_PER_LEVEL)  # the tests compare levels
+  target_compile_definitions(swarmtrack_core PUBLIC SWARMTRACK_KERNELS_PER_LEVEL)  # the tests compare levels
 else()
   add_library(swarmtrack_kernels_portable OBJECT ${SWARMTRACK_KERNEL_SOURCES})
   target_include_directories(swarmtrack_kernels_portable PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)

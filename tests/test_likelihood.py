@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
-from swarmtrack.reference.likelihood import log_likelihood
+from swarmtrack.reference import body as ref_body
+from swarmtrack.reference.likelihood import CameraModel, limb_views, log_likelihood
 
 from swarmtrack.reference.scene import Scene
 
@@ -54,6 +55,26 @@ def test_matches_reference(scene, observation, body, options):
     np.testing.assert_allclose(cpp, ref, rtol=0, atol=1e-9)
     for i in (0, 17, 160):
         np.testing.assert_allclose(lik.terms(poses[i]), terms[i], atol=1e-9)
+
+
+def test_single_precision_outlines_stay_near_double_precision(body):
+    # The core computes limb outlines in float32 (the reference mirrors it); the same operations in
+    # float64 put the contour points inside the image about 1e-4 pixel away at most (9.1e-5 here; the
+    # bound leaves room for other NumPy builds' last bits).
+    scene = Scene(body, seed=3, n_cameras=4, width=644, height=488)
+    poses = _perturbed(body, scene.pose, np.random.default_rng(1), 500, 3.0)
+    frames = ref_body.limb_frames(poses, body.lengths)
+    limbs, cone = np.asarray(body.limbs), ref_body.limb_lengths(body.lengths)
+    worst = 0.0
+    for camera in scene.cameras:
+        cam = CameraModel(camera)
+        single, _, ok32 = limb_views(frames, limbs, cone, cam, np.float32)
+        double, _, ok64 = limb_views(frames, limbs, cone, cam, np.float64)
+        assert np.array_equal(ok32, ok64)
+        for p32, p64 in zip(single, double):
+            inside = ok64 & (p64[..., 0] > 0) & (p64[..., 0] < 644) & (p64[..., 1] > 0) & (p64[..., 1] < 488)
+            worst = max(worst, np.abs(p32.astype(float) - p64)[inside].max())
+    assert 0 < worst < 2e-4, worst
 
 
 def test_sample_points_are_where_the_limbs_are(scene, observation, body):

@@ -18,7 +18,7 @@ struct Variant {
   Variant { outline::isa::outline, outline::isa::columns, outline::isa::grid_lines, angles::isa::cos_sin, name }
 
 Variant choose() {
-#ifdef SWARMTRACK_OUTLINE_PER_LEVEL
+#ifdef SWARMTRACK_KERNELS_PER_LEVEL
   const int level = cpu_x86_level();
   if (level >= 4) return SWARMTRACK_VARIANT(isa_v4, "x86-64-v4");
   if (level >= 3) return SWARMTRACK_VARIANT(isa_v3, "x86-64-v3");

@@ -13,7 +13,7 @@
 
 using namespace swarmtrack;
 
-#ifdef SWARMTRACK_OUTLINE_PER_LEVEL  // a build without per-level kernels has one variant only
+#ifdef SWARMTRACK_KERNELS_PER_LEVEL  // a build without per-level kernels has one variant only
 namespace {
 
 // Random limb frames 2-6 m in front of cameras with strong distortion (a camera per lane), some limbs

@@ -4,9 +4,9 @@
 // Data are laid out one lane per (camera, limb) (structure of arrays) and the loops have no branches, so
 // the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes, computed as 3 vectors of 16
 // floats. Single precision: these loops are bound by the divider and the square root, which take about
-// half as long per vector in float as in double, and a vector holds twice the lanes. Positions come out
-// within about 1e-4 pixel of double precision (a thousandth of a sample step), and the NumPy reference
-// does the same float32 operations in the same order.
+// half as long per vector in float as in double, and a vector holds twice the lanes. Contour points come
+// out at most about 1e-4 pixel from double precision (a thousandth of a sample step; tested), and the
+// NumPy reference does the same float32 operations in the same order.
 // cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level (x86-64-v2, -v3 = AVX2, -v4 =
 // AVX-512) and the best one for the CPU is chosen at run time; every level performs the same IEEE
 // operations in the same order (no FMA contraction), so all give bit-identical results.
