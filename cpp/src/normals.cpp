@@ -8,6 +8,7 @@
 // can notice.
 #include "swarmtrack/normals.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -111,6 +112,118 @@ SWARMTRACK_AVX512 void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, 
 }
 #endif
 
+#if SWARMTRACK_X86_DISPATCH
+// philox_normals with AVX-512, in registers from the counters to the doubles: per group of eight blocks,
+// one vector of 16 pairs, the same IEEE float operations in the same order as log_unit, cos_sin_turn
+// and the uniforms above (so the same bits; tested), then a 4 x 8 transpose into the normals' order.
+// The G groups of a call go in lockstep: each one is a long chain of dependent operations, and one
+// after the other they hardly overlap. (The compiler's vectorisation of the scalar loops spent most of
+// its time shuffling their arrays.)
+#define SWARMTRACK_EACH _Pragma("GCC unroll 4") for (int i = 0; i < G; ++i)
+template <int G>
+SWARMTRACK_AVX512 void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
+                                            double* out) {
+  const __m512i m0 = _mm512_set1_epi64(0xD2511F53), m1 = _mm512_set1_epi64(0xCD9E8D57);
+  __m512i a[G], b[G], d[G], e[G];
+  SWARMTRACK_EACH {
+    const int g = 8 * i;
+    a[i] = _mm512_set1_epi64(c[0]), b[i] = _mm512_set1_epi64(c[1]), d[i] = _mm512_set1_epi64(c[2]);
+    e[i] = _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
+  }
+  std::uint32_t key0 = k0, key1 = k1;
+  for (int round = 0; round < 10; ++round) {  // as philox_blocks_avx512
+    const __m512i key0_v = _mm512_set1_epi64(key0), key1_v = _mm512_set1_epi64(key1);
+    SWARMTRACK_EACH {
+      const __m512i p0 = _mm512_mul_epu32(a[i], m0), p1 = _mm512_mul_epu32(d[i], m1);
+      a[i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p1, 32), b[i]), key0_v);
+      b[i] = p1;
+      d[i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p0, 32), e[i]), key1_v);
+      e[i] = p0;
+    }
+    key0 += 0x9E3779B9u, key1 += 0xBB67AE85u;
+  }
+  // Lane j < 8: pair (x0, x1) of block 8 i + j; lane 8 + j: pair (x2, x3). The low halves of two vectors of
+  // 64-bit lanes: lanes 0-7 from the first, 8-15 from the second.
+  const __m512i low_halves = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  __m512 radius[G], cosine[G], sine[G];
+  SWARMTRACK_EACH {
+    const __m512i rw = _mm512_permutex2var_epi32(a[i], low_halves, d[i]);
+    const __m512 u = _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(rw, 9)), _mm512_set1_ps(0.5f)), _mm512_set1_ps(0x1p-23f));
+    // log_unit(u)
+    const __m512i bits = _mm512_castps_si512(u);
+    __m512 m = _mm512_castsi512_ps(_mm512_or_si512(_mm512_and_si512(bits, _mm512_set1_epi32(0x007FFFFF)), _mm512_set1_epi32(0x3F800000)));
+    const __m512 exponent = _mm512_cvtepi32_ps(_mm512_sub_epi32(_mm512_srli_epi32(bits, 23), _mm512_set1_epi32(127)));
+    const __mmask16 high = _mm512_cmp_ps_mask(m, _mm512_set1_ps(kSqrt2), _CMP_GT_OQ);
+    m = _mm512_mask_mul_ps(m, high, _mm512_set1_ps(0.5f), m);
+    const __m512 k = _mm512_mask_add_ps(exponent, high, exponent, _mm512_set1_ps(1.0f));
+    const __m512 fm = _mm512_sub_ps(m, _mm512_set1_ps(1.0f));
+    const __m512 sq = _mm512_div_ps(fm, _mm512_add_ps(_mm512_set1_ps(2.0f), fm));
+    const __m512 z = _mm512_mul_ps(sq, sq), w = _mm512_mul_ps(z, z);
+    const __m512 r = _mm512_add_ps(_mm512_mul_ps(z, _mm512_add_ps(_mm512_set1_ps(kLg1), _mm512_mul_ps(w, _mm512_set1_ps(kLg3)))),
+                                   _mm512_mul_ps(w, _mm512_add_ps(_mm512_set1_ps(kLg2), _mm512_mul_ps(w, _mm512_set1_ps(kLg4)))));
+    const __m512 hfsq = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), fm), fm);
+    const __m512 inner = _mm512_add_ps(_mm512_mul_ps(sq, _mm512_add_ps(hfsq, r)), _mm512_mul_ps(k, _mm512_set1_ps(kLn2Lo)));
+    const __m512 log_u = _mm512_sub_ps(_mm512_mul_ps(k, _mm512_set1_ps(kLn2Hi)), _mm512_sub_ps(_mm512_sub_ps(hfsq, inner), fm));
+    radius[i] = _mm512_sqrt_ps(_mm512_mul_ps(_mm512_set1_ps(-2.0f), log_u));
+  }
+  SWARMTRACK_EACH {
+    const __m512i tw = _mm512_permutex2var_epi32(b[i], low_halves, e[i]);
+    const __m512 t = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(tw, 8)), _mm512_set1_ps(0x1p-24f));
+    // cos_sin_turn(t)
+    constexpr int kFloor = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
+    const __m512 q = _mm512_roundscale_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(4.0f), t), _mm512_set1_ps(0.5f)), kFloor);
+    const __m512 x = _mm512_mul_ps(_mm512_sub_ps(t, _mm512_mul_ps(_mm512_set1_ps(0.25f), q)), _mm512_set1_ps(kTwoPi));
+    const __m512 x2 = _mm512_mul_ps(x, x);
+    const __m512 sin_x = _mm512_add_ps(
+        _mm512_mul_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kS3), x2), _mm512_set1_ps(kS2)), x2), _mm512_set1_ps(kS1)), x2), x), x);
+    const __m512 cos_x = _mm512_add_ps(
+        _mm512_sub_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kC3), x2), _mm512_set1_ps(kC2)), x2), _mm512_set1_ps(kC1)), x2), x2),
+                      _mm512_mul_ps(_mm512_set1_ps(0.5f), x2)),
+        _mm512_set1_ps(1.0f));
+    const __m512 quadrant = _mm512_sub_ps(q, _mm512_mul_ps(_mm512_set1_ps(4.0f), _mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), q), kFloor)));
+    const __mmask16 q1 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(1.0f), _CMP_EQ_OQ);
+    const __mmask16 q2 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(2.0f), _CMP_EQ_OQ);
+    const __mmask16 q3 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(3.0f), _CMP_EQ_OQ);
+    const __mmask16 odd = static_cast<__mmask16>(q1 | q3);
+    cosine[i] = _mm512_mul_ps(_mm512_mask_blend_ps(static_cast<__mmask16>(q1 | q2), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
+                              _mm512_mask_blend_ps(odd, cos_x, sin_x));
+    sine[i] = _mm512_mul_ps(_mm512_mask_blend_ps(static_cast<__mmask16>(q2 | q3), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
+                            _mm512_mask_blend_ps(odd, sin_x, cos_x));
+  }
+  SWARMTRACK_EACH {
+    // Normals 4j .. 4j + 3 of block 8 i + j: C0, S0 (lane j), C1, S1 (lane 8 + j); exact double products.
+#define SWARMTRACK_LOW(v) _mm512_cvtps_pd(_mm512_castps512_ps256(v))
+#define SWARMTRACK_HIGH(v) _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)))
+    const __m512d c0 = _mm512_mul_pd(SWARMTRACK_LOW(radius[i]), SWARMTRACK_LOW(cosine[i]));
+    const __m512d s0 = _mm512_mul_pd(SWARMTRACK_LOW(radius[i]), SWARMTRACK_LOW(sine[i]));
+    const __m512d c1 = _mm512_mul_pd(SWARMTRACK_HIGH(radius[i]), SWARMTRACK_HIGH(cosine[i]));
+    const __m512d s1 = _mm512_mul_pd(SWARMTRACK_HIGH(radius[i]), SWARMTRACK_HIGH(sine[i]));
+#undef SWARMTRACK_LOW
+#undef SWARMTRACK_HIGH
+    // 128-bit lane l of A: block 2l's (C0, S0), of B: block 2l + 1's; of C and D the same for (C1, S1).
+    const __m512d A = _mm512_unpacklo_pd(c0, s0), B = _mm512_unpackhi_pd(c0, s0);
+    const __m512d C = _mm512_unpacklo_pd(c1, s1), D = _mm512_unpackhi_pd(c1, s1);
+    const __m512d P01 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(1, 0, 1, 0)), Q01 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m512d P23 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(3, 2, 3, 2)), Q23 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m512d rows[4] = {_mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(2, 0, 2, 0)), _mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(3, 1, 3, 1)),
+                             _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(2, 0, 2, 0)), _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(3, 1, 3, 1))};
+    const int left = 4 * std::min(8, blocks - 8 * i);  // normals of this group
+    for (int row = 0; row < 4 && 8 * row < left; ++row)
+      _mm512_mask_storeu_pd(out + 32 * i + 8 * row, static_cast<__mmask8>((1u << std::min(8, left - 8 * row)) - 1), rows[row]);
+  }
+}
+#undef SWARMTRACK_EACH
+
+SWARMTRACK_AVX512 void philox_normals_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
+                                             double* out) {
+  static_assert(kMaxNormalBlocks == 32, "four groups of eight blocks at most");
+  if (blocks <= 8) philox_normal_groups<1>(k0, k1, c, blocks, out);
+  else if (blocks <= 16) philox_normal_groups<2>(k0, k1, c, blocks, out);
+  else if (blocks <= 24) philox_normal_groups<3>(k0, k1, c, blocks, out);
+  else philox_normal_groups<4>(k0, k1, c, blocks, out);
+}
+#endif
+
 // The four output words of blocks 0 .. blocks - 1, on the CPU's fastest path.
 struct Words {
   std::uint32_t x0[kMaxNormalBlocks], x1[kMaxNormalBlocks], x2[kMaxNormalBlocks], x3[kMaxNormalBlocks];
@@ -134,6 +247,13 @@ struct Words {
 SWARMTRACK_CLONES
 void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
                     std::uint32_t c3, int blocks, double* out) {
+#if SWARMTRACK_X86_DISPATCH
+  if (cpu_has_avx512()) {
+    const std::uint32_t c[4] = {c0, c1, c2, c3};
+    philox_normals_avx512(k0, k1, c, blocks, out);
+    return;
+  }
+#endif
   const Words w(k0, k1, c0, c1, c2, c3, blocks);
   // Pair p = 2b + h is (x_{2h}, x_{2h+1}) of block b: laid out contiguously, the transcendental loop
   // runs on full vectors without shuffles.

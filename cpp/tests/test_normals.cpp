@@ -57,19 +57,24 @@ TEST(Normals, CosSinOfTurnsAreWithinTwoUlpsOfAFloat) {
 }
 
 TEST(Normals, VectorisedBlocksEqualTheScalarDefinition) {
-  // philox_normals runs as the CPU's widest clone; one value at a time is the baseline build: same bits.
-  const std::uint32_t k0 = 0x12345678u, k1 = 0x9ABCDEF0u, c[4] = {7, 33, 5, (3u << 24) | (2u << 16)};
-  for (int blocks : {1, 5, 8, 24, kMaxNormalBlocks}) {
-    double z[4 * kMaxNormalBlocks];
-    philox_normals(k0, k1, c[0], c[1], c[2], c[3], blocks, z);
-    for (int b = 0; b < blocks; ++b) {
-      const Philox4x32 x = philox4x32_10({c[0], c[1], c[2], c[3] | static_cast<std::uint32_t>(b)}, k0, k1);
-      for (int pair = 0; pair < 2; ++pair) {
-        const float r = std::sqrt(-2.0f * unit_log(box_muller_radius_uniform(x[2 * pair])));
-        float cs, sn;
-        turn_cos_sin(box_muller_angle_uniform(x[2 * pair + 1]), cs, sn);
-        const double expect[2] = {static_cast<double>(r) * cs, static_cast<double>(r) * sn};
-        EXPECT_EQ(std::memcmp(&z[4 * b + 2 * pair], expect, sizeof expect), 0) << "blocks " << blocks << ", block " << b;
+  // philox_normals runs on the CPU's widest path; one value at a time is the baseline build: same bits.
+  // Many keys and counters, so that every quadrant and both halves of the log's range occur in every lane.
+  std::mt19937 gen(11);
+  auto word = [&] { return static_cast<std::uint32_t>(gen()); };
+  for (int trial = 0; trial < 300; ++trial) {
+    const std::uint32_t k0 = word(), k1 = word(), c[4] = {word(), word(), word(), word() & 0xFFFF0000u};
+    for (int blocks : {1, 5, 8, 9, 16, 23, 24, kMaxNormalBlocks}) {
+      double z[4 * kMaxNormalBlocks];
+      philox_normals(k0, k1, c[0], c[1], c[2], c[3], blocks, z);
+      for (int b = 0; b < blocks; ++b) {
+        const Philox4x32 x = philox4x32_10({c[0], c[1], c[2], c[3] | static_cast<std::uint32_t>(b)}, k0, k1);
+        for (int pair = 0; pair < 2; ++pair) {
+          const float r = std::sqrt(-2.0f * unit_log(box_muller_radius_uniform(x[2 * pair])));
+          float cs, sn;
+          turn_cos_sin(box_muller_angle_uniform(x[2 * pair + 1]), cs, sn);
+          const double expect[2] = {static_cast<double>(r) * cs, static_cast<double>(r) * sn};
+          ASSERT_EQ(std::memcmp(&z[4 * b + 2 * pair], expect, sizeof expect), 0) << "blocks " << blocks << ", block " << b;
+        }
       }
     }
   }
