@@ -18,6 +18,7 @@
 #include "swarmtrack/features.hpp"
 #include "swarmtrack/likelihood.hpp"
 #include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/rng.hpp"
 #include "swarmtrack/search/annealed_particle_filter.hpp"
 #include "swarmtrack/search/annealed_pso.hpp"
 #include "swarmtrack/search/particle_filter.hpp"
@@ -112,6 +113,20 @@ int main(int argc, char** argv) {
   }
   std::printf("  \"forward_kinematics\": {\"threads_1_poses_per_s\": %.0f, \"threads_2_poses_per_s\": %.0f, "
               "\"speedup_2_over_1\": %.3f},\n", fk[0], fk[1], fk[1] / fk[0]);
+  // APSOPF's velocity draws: 93 normals per particle and iteration (one thread; per draw).
+  {
+    const CounterRng rng(7);
+    constexpr int kDraws = 100000;
+    double r[3 * kDof];
+    static volatile double sink;  // keeps the draws from being optimised away
+    const double s = median_seconds(repeats, [&] {
+      for (int i = 0; i < kDraws; ++i) {
+        rng.normals(1, static_cast<std::uint32_t>(i), 2, Stream::kVelocity, 0, r, 3 * kDof);
+        sink = r[i % (3 * kDof)];
+      }
+    });
+    std::printf("  \"random_normals\": {\"ns_per_draw_of_93\": %.1f},\n", 1e9 * s / kDraws);
+  }
   std::printf("  \"projection\": {\"threads_1_points_per_s\": %.0f, \"threads_2_points_per_s\": %.0f, "
               "\"speedup_2_over_1\": %.3f},\n", proj[0], proj[1], proj[1] / proj[0]);
 

@@ -84,70 +84,62 @@ void philox_blocks(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4],
 }
 
 #if SWARMTRACK_X86_DISPATCH
-// The same with the 32 x 32 -> 64-bit multiply of AVX-512 (GCC's vectoriser picks the slow full 64-bit
-// one there): eight blocks per register, each word in the low half of a 64-bit lane. Writes whole
-// groups of eight blocks.
+// Philox4x32-10 of G groups of eight blocks from block `first` on, with the 32 x 32 -> 64-bit multiply of
+// AVX-512 (GCC's vectoriser picks the slow full 64-bit one): x[w][i] holds word w of group i's eight
+// blocks, each in the low half of a 64-bit lane (the high halves may hold anything: only the low ones
+// are read by the multiply and used afterwards). The groups go in lockstep: one after the other, their
+// chains of dependent multiplies hardly overlap.
+#define SWARMTRACK_EACH _Pragma("GCC unroll 4") for (int i = 0; i < G; ++i)
+template <int G>
+SWARMTRACK_AVX512 inline void philox_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int first,
+                                            __m512i (&x)[4][G]) {
+  const __m512i m0 = _mm512_set1_epi64(0xD2511F53), m1 = _mm512_set1_epi64(0xCD9E8D57);
+  SWARMTRACK_EACH {
+    const int g = first + 8 * i;
+    x[0][i] = _mm512_set1_epi64(c[0]), x[1][i] = _mm512_set1_epi64(c[1]), x[2][i] = _mm512_set1_epi64(c[2]);
+    x[3][i] = _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
+  }
+  for (int round = 0; round < 10; ++round) {
+    const __m512i key0 = _mm512_set1_epi64(k0), key1 = _mm512_set1_epi64(k1);
+    SWARMTRACK_EACH {
+      const __m512i p0 = _mm512_mul_epu32(x[0][i], m0), p1 = _mm512_mul_epu32(x[2][i], m1);
+      x[0][i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p1, 32), x[1][i]), key0);
+      x[1][i] = p1;
+      x[2][i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p0, 32), x[3][i]), key1);
+      x[3][i] = p0;
+    }
+    k0 += 0x9E3779B9u, k1 += 0xBB67AE85u;
+  }
+}
+
+// philox_blocks with AVX-512. Writes whole groups of eight blocks.
 SWARMTRACK_AVX512 void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
                                             std::uint32_t* x0, std::uint32_t* x1, std::uint32_t* x2,
                                             std::uint32_t* x3) {
-  const __m512i m0 = _mm512_set1_epi64(0xD2511F53), m1 = _mm512_set1_epi64(0xCD9E8D57);
+  std::uint32_t* words[4] = {x0, x1, x2, x3};
   for (int g = 0; g < blocks; g += 8) {
-    __m512i a = _mm512_set1_epi64(c[0]), b = _mm512_set1_epi64(c[1]), d = _mm512_set1_epi64(c[2]);
-    __m512i e = _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
-    std::uint32_t key0 = k0, key1 = k1;
-    for (int round = 0; round < 10; ++round) {
-      // Only the low halves are read by the multiply and stored at the end: the high halves may hold anything.
-      const __m512i p0 = _mm512_mul_epu32(a, m0), p1 = _mm512_mul_epu32(d, m1);
-      a = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p1, 32), b), _mm512_set1_epi64(key0));
-      b = p1;
-      d = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p0, 32), e), _mm512_set1_epi64(key1));
-      e = p0;
-      key0 += 0x9E3779B9u, key1 += 0xBB67AE85u;
-    }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x0 + g), _mm512_cvtepi64_epi32(a));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x1 + g), _mm512_cvtepi64_epi32(b));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x2 + g), _mm512_cvtepi64_epi32(d));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x3 + g), _mm512_cvtepi64_epi32(e));
+    __m512i x[4][1];
+    philox_groups<1>(k0, k1, c, g, x);
+    for (int w = 0; w < 4; ++w) _mm256_storeu_si256(reinterpret_cast<__m256i*>(words[w] + g), _mm512_cvtepi64_epi32(x[w][0]));
   }
 }
-#endif
 
-#if SWARMTRACK_X86_DISPATCH
 // philox_normals with AVX-512, in registers from the counters to the doubles: per group of eight blocks,
 // one vector of 16 pairs, the same IEEE float operations in the same order as log_unit, cos_sin_turn
-// and the uniforms above (so the same bits; tested), then a 4 x 8 transpose into the normals' order.
-// The G groups of a call go in lockstep: each one is a long chain of dependent operations, and one
-// after the other they hardly overlap. (The compiler's vectorisation of the scalar loops spent most of
-// its time shuffling their arrays.)
-#define SWARMTRACK_EACH _Pragma("GCC unroll 4") for (int i = 0; i < G; ++i)
+// and the uniforms above (so the same bits; tested), then a 4 x 8 transpose into the normals' order;
+// the groups in lockstep, as in philox_groups. (The compiler's vectorisation of the scalar loops spent
+// most of its time shuffling their arrays.)
 template <int G>
 SWARMTRACK_AVX512 void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
                                             double* out) {
-  const __m512i m0 = _mm512_set1_epi64(0xD2511F53), m1 = _mm512_set1_epi64(0xCD9E8D57);
-  __m512i a[G], b[G], d[G], e[G];
-  SWARMTRACK_EACH {
-    const int g = 8 * i;
-    a[i] = _mm512_set1_epi64(c[0]), b[i] = _mm512_set1_epi64(c[1]), d[i] = _mm512_set1_epi64(c[2]);
-    e[i] = _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
-  }
-  std::uint32_t key0 = k0, key1 = k1;
-  for (int round = 0; round < 10; ++round) {  // as philox_blocks_avx512
-    const __m512i key0_v = _mm512_set1_epi64(key0), key1_v = _mm512_set1_epi64(key1);
-    SWARMTRACK_EACH {
-      const __m512i p0 = _mm512_mul_epu32(a[i], m0), p1 = _mm512_mul_epu32(d[i], m1);
-      a[i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p1, 32), b[i]), key0_v);
-      b[i] = p1;
-      d[i] = _mm512_xor_si512(_mm512_xor_si512(_mm512_srli_epi64(p0, 32), e[i]), key1_v);
-      e[i] = p0;
-    }
-    key0 += 0x9E3779B9u, key1 += 0xBB67AE85u;
-  }
+  __m512i x[4][G];
+  philox_groups<G>(k0, k1, c, 0, x);
   // Lane j < 8: pair (x0, x1) of block 8 i + j; lane 8 + j: pair (x2, x3). The low halves of two vectors of
   // 64-bit lanes: lanes 0-7 from the first, 8-15 from the second.
   const __m512i low_halves = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
   __m512 radius[G], cosine[G], sine[G];
   SWARMTRACK_EACH {
-    const __m512i rw = _mm512_permutex2var_epi32(a[i], low_halves, d[i]);
+    const __m512i rw = _mm512_permutex2var_epi32(x[0][i], low_halves, x[2][i]);
     const __m512 u = _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(rw, 9)), _mm512_set1_ps(0.5f)), _mm512_set1_ps(0x1p-23f));
     // log_unit(u)
     const __m512i bits = _mm512_castps_si512(u);
@@ -167,7 +159,7 @@ SWARMTRACK_AVX512 void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, 
     radius[i] = _mm512_sqrt_ps(_mm512_mul_ps(_mm512_set1_ps(-2.0f), log_u));
   }
   SWARMTRACK_EACH {
-    const __m512i tw = _mm512_permutex2var_epi32(b[i], low_halves, e[i]);
+    const __m512i tw = _mm512_permutex2var_epi32(x[1][i], low_halves, x[3][i]);
     const __m512 t = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(tw, 8)), _mm512_set1_ps(0x1p-24f));
     // cos_sin_turn(t)
     constexpr int kFloor = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
