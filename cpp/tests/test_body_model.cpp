@@ -79,6 +79,28 @@ TEST(BodyModel, SegmentDistanceMatchesDenseSearch) {
   }
 }
 
+TEST(BodyModel, WithinLimitsChecksEveryParameterAtItsBounds) {
+  // Each parameter in turn at, just inside and just outside each bound, and NaN; the rest random inside.
+  // (The AVX-512 path tests the 31 parameters in four vectors: this catches a lane it drops.)
+  const BodyModel m = BodyModel::default_model();
+  const PoseParameters& p = m.pose_parameters();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int outside = 0;
+  for (int d = 0; d < kDof; ++d)
+    for (int k = 0; k < 7; ++k) {
+      PoseVector q;
+      for (int e = 0; e < kDof; ++e) q[e] = p.lower[e] + unit(rng) * (p.upper[e] - p.lower[e]);
+      const double values[7] = {p.lower[d], p.upper[d], std::nextafter(p.lower[d], -1e9), std::nextafter(p.upper[d], 1e9),
+                                std::nextafter(p.lower[d], 1e9), std::nextafter(p.upper[d], -1e9), std::nan("")};
+      q[d] = values[k];
+      const bool expected = k < 2 || k == 4 || k == 5;
+      EXPECT_EQ(within_limits(m, q.data()), expected) << "parameter " << d << " case " << k;
+      outside += !expected;
+    }
+  EXPECT_EQ(outside, 3 * kDof);
+}
+
 TEST(BodyModel, HardPrior) {
   const BodyModel m = BodyModel::default_model();
   EXPECT_EQ(m.tested_pairs().size(), 45u - 9u);  // every pair but the 9 joints

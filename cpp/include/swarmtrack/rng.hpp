@@ -65,6 +65,14 @@ class CounterRng {
                std::uint32_t attempt, double* out, int n) const {
     draw(philox_normals, frame, particle, iteration, stream, attempt, out, n);
   }
+  // The same normals as whole blocks, straight into out[0 .. 4 blocks) (no copy: the PSO velocity
+  // draws 93 normals per particle and pass).
+  void normal_blocks(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,
+                     std::uint32_t attempt, double* out, int blocks) const {
+    if (blocks < 0 || blocks > kMaxNormalBlocks)
+      throw std::invalid_argument("CounterRng: at most " + std::to_string(kMaxNormalBlocks) + " blocks per call");
+    philox_normals(k0_, k1_, frame, particle, iteration, word(stream, attempt, 0), blocks, out);
+  }
 
  private:
   // The first n values of whole blocks drawn by `blocks` (philox_uniforms or philox_normals).

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "swarmtrack/simd.hpp"
+
 namespace swarmtrack {
 
 void ApsoOptions::validate() const {
@@ -22,15 +24,23 @@ void AnnealedPSO::prepare_velocity(int n) {
   P_ = std::pow(options_.alpha0, n) * p0_;           // Eq. 6: P_n = alpha0^n P_0
 }
 
+namespace {
+// Eq. 4 over the 31 parameters, compiled per x86-64 level (4 AVX-512 vectors instead of 16 SSE pairs).
+SWARMTRACK_CLONES void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,
+                                    const double* gbest, double* v) {
+  for (int d = 0; d < kDof; ++d)  // no inertia
+    v[d] = r[d] * P[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) + beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);
+}
+}  // namespace
+
 void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
                                   double* v) const {
   // r = r1 | r2 | r3, one draw keyed by the particle, so the thread count changes nothing.
-  double r[3 * kDof];
-  rng_.normals(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
-               Stream::kVelocity, 0, r, 3 * kDof);
-  const double beta = beta_;
-  for (int d = 0; d < kDof; ++d)  // Eq. 4, no inertia
-    v[d] = r[d] * P_[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) + beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);
+  constexpr int kBlocks = (3 * kDof + 3) / 4;
+  double r[4 * kBlocks];
+  rng_.normal_blocks(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
+                     Stream::kVelocity, 0, r, kBlocks);
+  eq4_velocity(r, P_.data(), beta_, x, pbest, gbest.data(), v);
 }
 
 }  // namespace swarmtrack

@@ -4,9 +4,19 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "swarmtrack/simd.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
+namespace {
+// v = clamp(v, -vmax, vmax), x += v, compiled per x86-64 level (every particle, every pass).
+SWARMTRACK_CLONES void clamp_and_move(const double* vmax, double* v, double* x) {
+  for (int d = 0; d < kDof; ++d) {
+    v[d] = std::min(vmax[d], std::max(-vmax[d], v[d]));
+    x[d] += v[d];
+  }
+}
+}  // namespace
 
 void SwarmOptions::validate() const {
   common.validate();
@@ -53,6 +63,7 @@ void SwarmTracker::replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, 
 
 void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   const int n = swarm_.particles, M = swarm_.max_iterations();
+  constexpr int kNoiseBlocks = (kDof + 3) / 4;
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
   RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest;
@@ -74,14 +85,13 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
         for (int i = b; i < b + count; ++i) {
           double* xi = x.row(i).data();
           if (it == 0) {
-            double noise[kDof];
-            rng_.normals(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kDof);
+            double noise[4 * kNoiseBlocks];
+            rng_.normal_blocks(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
             for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
           } else {
             double* vi = v.row(i).data();
             update_velocity(it - 1, i, xi, pbest.row(i).data(), gbest, vi);
-            for (int d = 0; d < kDof; ++d) vi[d] = std::min(vmax[d], std::max(-vmax[d], vi[d]));
-            for (int d = 0; d < kDof; ++d) xi[d] += vi[d];
+            clamp_and_move(vmax.data(), vi, xi);
           }
           moved[i - b] = xi;
         }
