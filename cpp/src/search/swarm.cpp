@@ -66,13 +66,18 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   constexpr int kNoiseBlocks = (kDof + 3) / 4;
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
-  RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest;
-  Eigen::VectorXd fp, f(n);
+  RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest(n, kDof);
+  Eigen::VectorXd fp(n), f(n);
   std::vector<char> valid(n);
   std::vector<int> unscored;
   PoseVector gbest;
   Eigen::Index g = 0;
-  for (int it = 0; it < M; ++it) {
+  int it = 0;
+  // Personal bests: at it = 0 reset to the starts, scored on this frame; later the better of the two.
+  auto improve = [&](int i) {
+    if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
+  };
+  for (; it < M; ++it) {
     // One pass over the pool per iteration: each particle moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift,
     // P_0); then the velocity rule, clamped), is checked against the hard prior and, when valid, scored.
     if (it > 0) prepare_velocity(it - 1);
@@ -96,6 +101,10 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
           moved[i - b] = xi;
         }
         score_block(moved, count, valid.data() + b, f.data() + b, seconds);
+        // A valid particle stays as it is, so its personal best can follow now, on this thread; an
+        // invalid one's waits for its replacement below.
+        for (int i = b; i < b + count; ++i)
+          if (valid[i]) improve(i);
       }
       clock[static_cast<std::size_t>(worker)] += seconds;
     }, 1);
@@ -114,12 +123,8 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
       out.evaluations -= static_cast<long>(unscored.size());  // already counted above
       for (std::size_t k = 0; k < unscored.size(); ++k) f[unscored[k]] = fr[static_cast<Eigen::Index>(k)];
     }
-    if (it == 0) {
-      pbest = x, fp = f;  // personal bests reset to the starts, scored on this frame
-    } else {
-      for (int i = 0; i < n; ++i)
-        if (f[i] > fp[i]) pbest.row(i) = x.row(i), fp[i] = f[i];
-    }
+    for (int i = 0; i < n; ++i)
+      if (!valid[i]) improve(i);
     fp.maxCoeff(&g);
     out.best_per_iteration.push_back(fp[g]);
     out.iterations = it + 1;
