@@ -17,6 +17,9 @@ using Eigen::Vector3d;
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The frame helpers below are always inlined: forward kinematics makes about forty of these calls per
+// pose, and as calls (GCC left them out of line) they cost about 6% of a likelihood evaluation.
+//
 // Rotations about one axis, as post-multiplications of a frame: R Rx(a), R Ry(a), R Rz(a) change only two
 // columns. The sums are those of the full 3x3 product less its exact zero terms, so the result is the
 // product's to the bit (up to the sign of an exact zero), at a fraction of the work.
@@ -37,15 +40,15 @@ void pose_cos_sin(const double* q, CosSin* out) {
     for (int d = 0; d < kDof; ++d)
       if (!(std::fabs(q[d]) <= angles::kMaxAngle)) out[d] = cos_sin(q[d]);
 }
-void turn_x(Matrix3d& R, CosSin a) {  // R [1 0 0; 0 c -s; 0 s c]
+[[gnu::always_inline]] inline void turn_x(Matrix3d& R, CosSin a) {  // R [1 0 0; 0 c -s; 0 s c]
   const Vector3d y = R.col(1), z = R.col(2);
   R.col(1) = y * a.c + z * a.s, R.col(2) = y * -a.s + z * a.c;
 }
-void turn_y(Matrix3d& R, CosSin a) {  // R [c 0 s; 0 1 0; -s 0 c]
+[[gnu::always_inline]] inline void turn_y(Matrix3d& R, CosSin a) {  // R [c 0 s; 0 1 0; -s 0 c]
   const Vector3d x = R.col(0), z = R.col(2);
   R.col(0) = x * a.c + z * -a.s, R.col(2) = x * a.s + z * a.c;
 }
-void turn_z(Matrix3d& R, CosSin a) {  // R [c -s 0; s c 0; 0 0 1]
+[[gnu::always_inline]] inline void turn_z(Matrix3d& R, CosSin a) {  // R [c -s 0; s c 0; 0 0 1]
   const Vector3d x = R.col(0), y = R.col(1);
   R.col(0) = x * a.c + y * a.s, R.col(1) = x * -a.s + y * a.c;
 }
@@ -60,7 +63,7 @@ Matrix3d rot_y(double a) {
   return m;
 }
 // A sign flip of two axes (a rotation by pi): the product with its diagonal matrix, exactly.
-void flip(Matrix3d& R, int keep) {
+[[gnu::always_inline]] inline void flip(Matrix3d& R, int keep) {
   for (int k = 0; k < 3; ++k)
     if (k != keep) R.col(k) = -R.col(k);
 }
@@ -72,39 +75,39 @@ const Matrix3d& rarm() {
 }
 
 // parent · [R | 0]
-RigidFrame rotate(const RigidFrame& f, const Matrix3d& R) { return {f.R * R, f.t}; }
-RigidFrame flipped(RigidFrame f, int keep) {
+[[gnu::always_inline]] inline RigidFrame rotate(const RigidFrame& f, const Matrix3d& R) { return {f.R * R, f.t}; }
+[[gnu::always_inline]] inline RigidFrame flipped(RigidFrame f, int keep) {
   flip(f.R, keep);
   return f;
 }
 // parent · T(0, 0, z) and parent · T(0, y, 0): one axis each, so the product is that column times the length.
-RigidFrame translate_z(const RigidFrame& f, double z) { return {f.R, f.t + f.R.col(2) * z}; }
-RigidFrame translate_y(const RigidFrame& f, double y) { return {f.R, f.t + f.R.col(1) * y}; }
+[[gnu::always_inline]] inline RigidFrame translate_z(const RigidFrame& f, double z) { return {f.R, f.t + f.R.col(2) * z}; }
+[[gnu::always_inline]] inline RigidFrame translate_y(const RigidFrame& f, double y) { return {f.R, f.t + f.R.col(1) * y}; }
 // parent · [Ry(a) | 0] and parent · [Rx(a) | 0]
-RigidFrame turned_y(RigidFrame f, CosSin a) {
+[[gnu::always_inline]] inline RigidFrame turned_y(RigidFrame f, CosSin a) {
   turn_y(f.R, a);
   return f;
 }
-RigidFrame turned_x(RigidFrame f, CosSin a) {
+[[gnu::always_inline]] inline RigidFrame turned_x(RigidFrame f, CosSin a) {
   turn_x(f.R, a);
   return f;
 }
 // parent · [E(a, b, c)^-1 | 0] with E(a, b, c)^-1 = (Rz(c) Rx(a) Ry(b))^T = Ry(-b) Rx(-a) Rz(-c): three
 // one-axis turns of the parent (about half the arithmetic of building E^-1 and multiplying by it).
-RigidFrame turned_euler_inverse(RigidFrame f, CosSin a, CosSin b, CosSin c) {
+[[gnu::always_inline]] inline RigidFrame turned_euler_inverse(RigidFrame f, CosSin a, CosSin b, CosSin c) {
   turn_y(f.R, -b), turn_x(f.R, -a), turn_z(f.R, -c);
   return f;
 }
 // The same with a zero angle, whose rotation is the identity: E(0, b, c)^-1 and E(a, b, 0)^-1.
-RigidFrame turned_euler_inverse_yz(RigidFrame f, CosSin b, CosSin c) {
+[[gnu::always_inline]] inline RigidFrame turned_euler_inverse_yz(RigidFrame f, CosSin b, CosSin c) {
   turn_y(f.R, -b), turn_z(f.R, -c);
   return f;
 }
-RigidFrame turned_euler_inverse_xy(RigidFrame f, CosSin a, CosSin b) {
+[[gnu::always_inline]] inline RigidFrame turned_euler_inverse_xy(RigidFrame f, CosSin a, CosSin b) {
   turn_y(f.R, -b), turn_x(f.R, -a);
   return f;
 }
-Vector3d along_z(const RigidFrame& f, double z) { return f.t + z * f.R.col(2); }
+[[gnu::always_inline]] inline Vector3d along_z(const RigidFrame& f, double z) { return f.t + z * f.R.col(2); }
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
