@@ -103,12 +103,15 @@ void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!error_) error_ = std::current_exception();
+      failed_.store(true, std::memory_order_relaxed);
     }
-    // Whoever finishes the last item wakes the caller if it went to sleep; under the mutex, so the
-    // caller either sees the count before it waits or is already waiting (see run()).
-    if (completed_.fetch_add(len, std::memory_order_acq_rel) + len == n) {
+    // Whoever finishes the last item wakes the caller if it went to sleep. The caller says so before
+    // it checks the count for the last time (both sequentially consistent): either it sees the count,
+    // or this thread sees it sleeping and notifies under the mutex, which the caller holds until it
+    // waits.
+    if (completed_.fetch_add(len) + len == n && caller_sleeping_.load()) {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (caller_sleeping_) done_.notify_all();
+      done_.notify_all();
     }
     t = ticket_.load(std::memory_order_acquire);
   }
@@ -155,11 +158,8 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
   job_.store(&fn, std::memory_order_relaxed);
   min_chunk_.store(min_chunk, std::memory_order_relaxed);
   completed_.store(0, std::memory_order_relaxed);
+  failed_.store(false, std::memory_order_relaxed);
   n_.store(n, std::memory_order_release);
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    error_ = nullptr;
-  }
   ticket_.store(pack(generation, 0));  // opens and publishes the job (sequentially consistent, see worker_loop)
   if (sleeping_workers_.load() > 0) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -169,16 +169,18 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
   auto finished = [&] { return completed_.load(std::memory_order_acquire) == n; };
   if (!spin_until(finished)) {
     std::unique_lock<std::mutex> lock(mutex_);
-    caller_sleeping_ = true;
-    done_.wait(lock, finished);
-    caller_sleeping_ = false;
+    caller_sleeping_.store(true);
+    done_.wait(lock, [&] { return completed_.load() == n; });
+    caller_sleeping_.store(false);
   }
-  std::exception_ptr error;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    error = error_;
+  if (failed_.load(std::memory_order_acquire)) {  // the batch is over: no chunk sets it any more
+    std::exception_ptr error;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      std::swap(error, error_);
+    }
+    std::rethrow_exception(error);
   }
-  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace swarmtrack

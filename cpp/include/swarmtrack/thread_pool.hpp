@@ -60,13 +60,16 @@ class ThreadPool {
   std::atomic<std::uint64_t> ticket_{0};
   std::atomic<const ChunkFn*> job_{nullptr};
   std::atomic<std::size_t> n_{0}, min_chunk_{1};
-  std::atomic<std::size_t> completed_{0};  // items of the current batch finished
-  // Sleeping: workers wait on wake_ once their spin is over; the caller on done_.
-  std::mutex mutex_;
+  // Items of the current batch finished: the caller waits on this line, so it is not the claims' line.
+  alignas(64) std::atomic<std::size_t> completed_{0};
+  // Sleeping: workers wait on wake_ once their spin is over; the caller on done_. The fast path takes
+  // no lock (a cache-line transfer between cores costs about 150 ns here): the mutex only guards the
+  // sleeps and error_, and failed_ says whether error_ needs reading.
+  alignas(64) std::mutex mutex_;
   std::condition_variable wake_, done_;
   std::atomic<int> sleeping_workers_{0};
-  bool caller_sleeping_ = false;  // guarded by mutex_
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> caller_sleeping_{false};
+  std::atomic<bool> stop_{false}, failed_{false};
   std::exception_ptr error_;  // guarded by mutex_
   std::mutex run_mutex_;      // one batch at a time per pool
 };
