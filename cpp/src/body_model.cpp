@@ -248,26 +248,26 @@ void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) 
   static const CosSin minus_quarter = cos_sin(-kPi / 2), plus_quarter = cos_sin(kPi / 2);  // Rx(-+pi/2)
   CosSin a[kDof];
   pose_cos_sin(q, a);
-  RigidFrame P;
+  // Each limb frame is built in its slot of ws (no copies of the ten frames afterwards).
+  RigidFrame& P = ws.limb[kTorso];
   P.R = Matrix3d::Identity();
   turn_z(P.R, a[2]), turn_x(P.R, a[0]), turn_y(P.R, a[1]);
   P.t = Vector3d(q[3], q[4], q[5]);
   const RigidFrame hips = flipped(P, 1);  // Ry(pi)
-  const RigidFrame lth = turned_euler_inverse(translate_y(hips, L[1]), a[6], a[7], a[8]);
-  const RigidFrame lsh = turned_y(translate_z(lth, L[2]), -a[9]);
-  const RigidFrame rth = turned_euler_inverse(translate_y(hips, -L[5]), a[10], a[11], a[12]);
-  const RigidFrame rsh = turned_y(translate_z(rth, L[6]), -a[13]);
+  const RigidFrame& lth = ws.limb[kLeftThigh] = turned_euler_inverse(translate_y(hips, L[1]), a[6], a[7], a[8]);
+  const RigidFrame& lsh = ws.limb[kLeftShin] = turned_y(translate_z(lth, L[2]), -a[9]);
+  const RigidFrame& rth = ws.limb[kRightThigh] = turned_euler_inverse(translate_y(hips, -L[5]), a[10], a[11], a[12]);
+  const RigidFrame& rsh = ws.limb[kRightShin] = turned_y(translate_z(rth, L[6]), -a[13]);
   const RigidFrame chest = flipped(P, 0);  // Rx(pi)
   const RigidFrame th = translate_z(turned_euler_inverse_yz(chest, a[26], a[27]), -L[0]);
   const RigidFrame lcl = translate_z(turned_euler_inverse_xy(turned_x(th, minus_quarter), a[14], a[15]), -L[9]);
-  const RigidFrame lua = turned_euler_inverse(rotate(lcl, rarm()), a[16], a[17], a[18]);
-  const RigidFrame lfa = turned_y(translate_z(lua, -L[10]), -a[19]);
+  const RigidFrame& lua = ws.limb[kLeftUpperArm] = turned_euler_inverse(rotate(lcl, rarm()), a[16], a[17], a[18]);
+  const RigidFrame& lfa = ws.limb[kLeftForearm] = turned_y(translate_z(lua, -L[10]), -a[19]);
   const RigidFrame rcl = translate_z(turned_euler_inverse_xy(turned_x(th, plus_quarter), a[20], a[21]), -L[13]);
-  const RigidFrame rua = turned_euler_inverse(rotate(rcl, rarm()), a[22], a[23], a[24]);
-  const RigidFrame rfa = turned_y(translate_z(rua, -L[14]), -a[25]);
-  const RigidFrame hd = turned_euler_inverse(flipped(th, 0), a[28], a[29], a[30]);
+  const RigidFrame& rua = ws.limb[kRightUpperArm] = turned_euler_inverse(rotate(rcl, rarm()), a[22], a[23], a[24]);
+  const RigidFrame& rfa = ws.limb[kRightForearm] = turned_y(translate_z(rua, -L[14]), -a[25]);
+  const RigidFrame& hd = ws.limb[kHead] = turned_euler_inverse(flipped(th, 0), a[28], a[29], a[30]);
 
-  ws.limb = {P, lth, lsh, rth, rsh, lua, lfa, rua, rfa, hd};
   ws.joints[kPelvis] = P.t;
   ws.joints[kThorax] = along_z(P, L[0]);
   ws.joints[kLeftHip] = lth.t;
