@@ -107,3 +107,16 @@ TEST(Normals, UniformBlocksEqualTheScalarDraws) {
     }
   }
 }
+
+TEST(Normals, WholeBlocksAreTheSameDrawAsNormals) {
+  // normal_blocks (the PSO velocity's and starts' draw, without a copy) is the same stream as normals.
+  const CounterRng rng(0x5EED0001ull);
+  for (int blocks : {1, 8, 24, kMaxNormalBlocks}) {
+    double whole[4 * kMaxNormalBlocks], counted[4 * kMaxNormalBlocks];
+    rng.normal_blocks(3, 41, 7, Stream::kVelocity, 2, whole, blocks);
+    rng.normals(3, 41, 7, Stream::kVelocity, 2, counted, 4 * blocks);
+    EXPECT_EQ(std::memcmp(whole, counted, sizeof(double) * 4 * blocks), 0) << blocks << " blocks";
+  }
+  double out[4];
+  EXPECT_THROW(rng.normal_blocks(0, 0, 0, Stream::kVelocity, 0, out, kMaxNormalBlocks + 1), std::invalid_argument);
+}
