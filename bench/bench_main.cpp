@@ -113,15 +113,16 @@ int main(int argc, char** argv) {
   }
   std::printf("  \"forward_kinematics\": {\"threads_1_poses_per_s\": %.0f, \"threads_2_poses_per_s\": %.0f, "
               "\"speedup_2_over_1\": %.3f},\n", fk[0], fk[1], fk[1] / fk[0]);
-  // APSOPF's velocity draws: 93 normals per particle and iteration (one thread; per draw).
+  // APSOPF's velocity draws: 93 normals per particle and iteration, as whole blocks the way the search
+  // draws them (one thread; per draw).
   {
     const CounterRng rng(7);
-    constexpr int kDraws = 100000;
-    double r[3 * kDof];
+    constexpr int kDraws = 100000, kBlocks = CounterRng::blocks_for(3 * kDof);
+    double r[4 * kBlocks];
     static volatile double sink;  // keeps the draws from being optimised away
     const double s = median_seconds(repeats, [&] {
       for (int i = 0; i < kDraws; ++i) {
-        rng.normals(1, static_cast<std::uint32_t>(i), 2, Stream::kVelocity, 0, r, 3 * kDof);
+        rng.normal_blocks(1, static_cast<std::uint32_t>(i), 2, Stream::kVelocity, 0, r, kBlocks);
         sink = r[i % (3 * kDof)];
       }
     });

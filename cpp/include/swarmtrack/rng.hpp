@@ -65,6 +65,8 @@ class CounterRng {
                std::uint32_t attempt, double* out, int n) const {
     draw(philox_normals, frame, particle, iteration, stream, attempt, out, n);
   }
+  // Blocks that hold n values.
+  static constexpr int blocks_for(int n) { return (n + 3) / 4; }
   // The same normals as whole blocks, straight into out[0 .. 4 blocks) (no copy: the PSO velocity
   // draws 93 normals per particle and pass).
   void normal_blocks(std::uint32_t frame, std::uint32_t particle, std::uint32_t iteration, Stream stream,

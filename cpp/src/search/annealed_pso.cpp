@@ -36,7 +36,7 @@ SWARMTRACK_CLONES void eq4_velocity(const double* r, const double* P, double bet
 void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
                                   double* v) const {
   // r = r1 | r2 | r3, one draw keyed by the particle, so the thread count changes nothing.
-  constexpr int kBlocks = (3 * kDof + 3) / 4;
+  constexpr int kBlocks = CounterRng::blocks_for(3 * kDof);
   double r[4 * kBlocks];
   rng_.normal_blocks(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
                      Stream::kVelocity, 0, r, kBlocks);

@@ -63,7 +63,7 @@ void SwarmTracker::replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, 
 
 void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   const int n = swarm_.particles, M = swarm_.max_iterations();
-  constexpr int kNoiseBlocks = (kDof + 3) / 4;
+  constexpr int kNoiseBlocks = CounterRng::blocks_for(kDof);
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
   RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest(n, kDof);
