@@ -89,7 +89,7 @@ inline float fixed_step(float step) { return std::floor(step * kFixedOne + 0.5f)
 
 // __restrict: the parameters, frames and lanes never alias, so values stay in registers.
 void outline(const Params& __restrict p, const Frames& __restrict F, Lanes& __restrict L) {
-  const int lanes = p.lanes / kLaneGroup * kLaneGroup;  // a whole number of vectors: no scalar epilogue
+  const int lanes = p.lanes / kLaneGroup * kLaneGroup;  // whole vectors of 8: no scalar epilogue
   for (int j = 0; j < lanes; ++j) {
     // camera_from_limb = R_cam world_from_limb: columns X, Y, Z and origin t.
     float X[3], Y[3], Z[3], t[3];

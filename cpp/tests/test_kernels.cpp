@@ -55,6 +55,8 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
     outline::Params p;
     outline::Frames F;
     random_scene(rng, p, F);
+    // All 48 lanes, the likelihood's 40 for four cameras (AVX-512: two vectors of 16 and one of 8), or 24.
+    p.lanes = outline::kLaneSlots - outline::kLaneGroup * (trial % 3 == 0 ? 0 : trial % 3 == 1 ? 1 : 3);
     outline::Lanes a{}, b{}, c{};
     outline::isa_v2::outline(p, F, a);
     outline::isa_v3::outline(p, F, b);

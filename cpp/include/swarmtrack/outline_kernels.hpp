@@ -2,8 +2,8 @@
 // of its cone, its two edge sample lines and the size of its silhouette grid; then the grid's columns.
 //
 // Data are laid out one lane per (camera, limb) (structure of arrays) and the loops have no branches, so
-// the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes, computed as 3 vectors of 16
-// floats. Single precision: these loops are bound by the divider and the square root, which take about
+// the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes, computed with AVX-512 as two
+// vectors of 16 floats and one of 8 (not three of 16: an eighth less work). Single precision: these loops are bound by the divider and the square root, which take about
 // half as long per vector in float as in double, and a vector holds twice the lanes. Contour points come
 // out at most about 1e-4 pixel from double precision (a thousandth of a sample step; tested), and the
 // NumPy reference does the same float32 operations in the same order.
@@ -21,8 +21,8 @@ namespace swarmtrack::outline {
 constexpr int kLimbLanes = 10;       // lanes per camera: one per limb (kLimbs)
 constexpr int kCamerasPerCall = 4;
 constexpr int kLanes = kCamerasPerCall * kLimbLanes;  // lane k * kLimbLanes + l: limb l, k-th camera
-constexpr int kLaneGroup = 16;       // lanes computed are rounded up to a multiple of this
-constexpr int kLaneSlots = (kLanes + kLaneGroup - 1) / kLaneGroup * kLaneGroup;  // array size: 48
+constexpr int kLaneGroup = 8;        // lanes computed are rounded up to a multiple of this (a vector of 8)
+constexpr int kLaneSlots = (kLanes + 15) / 16 * 16;  // array size: 48, whole vectors of 16
 
 // Per lane: its camera and its limb. Lanes from `lanes` on are not computed; lanes below it that no
 // camera uses must hold finite values (zeros will do).
