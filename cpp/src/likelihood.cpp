@@ -405,11 +405,14 @@ double Likelihood::evaluate_posed(const Workspace& ws) const {
 void Likelihood::evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const {
   require_observation();
   pool_->run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
-    Workspace ws;
+    Workspace ws[kPoseLanes];  // the kinematics of kPoseLanes poses at a time, in vector lanes
+    const double* q[kPoseLanes];
     NoSink sink;
-    for (std::size_t i = begin; i < end; ++i) {
-      forward_kinematics(model_, poses.row(static_cast<Eigen::Index>(i)).data(), ws);
-      out[i] = evaluate_with(ws, sink);
+    for (std::size_t b = begin; b < end; b += kPoseLanes) {
+      const int count = static_cast<int>(std::min<std::size_t>(kPoseLanes, end - b));
+      for (int k = 0; k < count; ++k) q[k] = poses.row(static_cast<Eigen::Index>(b + k)).data();
+      forward_kinematics_lanes(model_, q, count, ws);
+      for (int k = 0; k < count; ++k) out[b + k] = evaluate_with(ws[k], sink);
     }
   }, 8);
 }

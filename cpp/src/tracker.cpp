@@ -123,16 +123,18 @@ void Tracker::score_block(const double* const* q, int count, char* valid, double
   // kinematics overwrites everything later read).
   thread_local Workspace ws[kScoreBlock];
   int posed = 0, passed = 0;
-  for (int k = 0; k < count; ++k) valid[k] = within_limits(model_, q[k]);
-  const auto t0 = clock::now();
+  int slot[kScoreBlock];  // particle k's workspace, when it is within the limits
+  const double* within[kScoreBlock];
   for (int k = 0; k < count; ++k)
-    if (valid[k]) forward_kinematics(model_, q[k], ws[k]), ++posed;
+    if ((valid[k] = within_limits(model_, q[k]))) slot[k] = posed, within[posed++] = q[k];
+  const auto t0 = clock::now();
+  forward_kinematics_lanes(model_, within, posed, ws);
   const auto t1 = clock::now();
   for (int k = 0; k < count; ++k)
-    if (valid[k]) valid[k] = !self_intersecting(model_, ws[k]), passed += valid[k];
+    if (valid[k]) valid[k] = !self_intersecting(model_, ws[slot[k]]), passed += valid[k];
   const auto t2 = clock::now();
   for (int k = 0; k < count; ++k)
-    if (valid[k]) loglik[k] = likelihood_->evaluate_posed(ws[k]);
+    if (valid[k]) loglik[k] = likelihood_->evaluate_posed(ws[slot[k]]);
   const double kinematics = posed ? std::chrono::duration<double>(t1 - t0).count() * passed / posed : 0.0;
   likelihood_seconds += kinematics + std::chrono::duration<double>(clock::now() - t2).count();
 }

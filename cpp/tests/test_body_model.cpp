@@ -2,8 +2,10 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/thread_pool.hpp"
@@ -155,4 +157,33 @@ TEST(BodyModel, BatchResultsIndependentOfThreads) {
   batch_is_valid(m, poses, va.get(), one);
   batch_is_valid(m, poses, vb.get(), two);
   for (int i = 0; i < poses.rows(); ++i) ASSERT_EQ(va[i], vb[i]);
+}
+
+TEST(BodyModel, KinematicsInLanesIsTheScalarKinematicsBitForBit) {
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  // Poses within the limits, far outside them, with angles past the vectorised cos/sin's range, and
+  // zero angles (exact zeros in the frames); every count of poses from 1 to 19.
+  std::vector<PoseVector> poses;
+  for (int i = 0; i < 200; ++i) {
+    PoseVector q = random_pose(m, rng);
+    if (i % 4 == 1) q *= 50;
+    if (i % 4 == 2) q[i % kDof] = 1e7 * u(rng);
+    if (i % 4 == 3) q.setZero();
+    q.segment<3>(3) = Eigen::Vector3d(3000 * u(rng), 3000 * u(rng), 3000 * u(rng));
+    poses.push_back(q);
+  }
+  for (int count = 1; count < 20; ++count)
+    for (int start = 0; start + count <= static_cast<int>(poses.size()); start += 37) {
+      std::vector<const double*> q(count);
+      for (int k = 0; k < count; ++k) q[k] = poses[start + k].data();
+      std::vector<Workspace> lanes(count);
+      forward_kinematics_lanes(m, q.data(), count, lanes.data());
+      for (int k = 0; k < count; ++k) {
+        Workspace one;
+        forward_kinematics(m, q[k], one);
+        ASSERT_EQ(0, std::memcmp(&one, &lanes[k], sizeof one)) << "pose " << start + k << " of a block of " << count;
+      }
+    }
 }
