@@ -565,12 +565,26 @@ void for_each_pose(const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool,
     for (std::size_t i = begin; i < end; ++i) per_pose(i, poses.row(static_cast<Eigen::Index>(i)).data(), ws);
   }, 64);
 }
+// per_pose(i, ws) with ws holding pose i's forward kinematics, computed kPoseLanes poses at a time.
+template <typename PerPose>
+void for_each_posed(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool,
+                    PerPose per_pose) {
+  pool.run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
+    Workspace ws[kPoseLanes];
+    const double* q[kPoseLanes];
+    for (std::size_t b = begin; b < end; b += kPoseLanes) {
+      const int count = static_cast<int>(std::min<std::size_t>(kPoseLanes, end - b));
+      for (int k = 0; k < count; ++k) q[k] = poses.row(static_cast<Eigen::Index>(b + k)).data();
+      forward_kinematics_lanes(model, q, count, ws);
+      for (int k = 0; k < count; ++k) per_pose(b + k, ws[k]);
+    }
+  }, 64);
+}
 }  // namespace
 
 void batch_limb_frames(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
                        ThreadPool& pool) {
-  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
-    forward_kinematics(model, q, ws);
+  for_each_posed(model, poses, pool, [&](std::size_t i, const Workspace& ws) {
     for (int l = 0; l < kLimbs; ++l) {
       Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> m(out + (i * kLimbs + l) * 16);
       m.setIdentity();
@@ -582,8 +596,7 @@ void batch_limb_frames(const BodyModel& model, const Eigen::Ref<const RowMatrixX
 
 void batch_joint_centres(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
                          ThreadPool& pool) {
-  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
-    forward_kinematics(model, q, ws);
+  for_each_posed(model, poses, pool, [&](std::size_t i, const Workspace& ws) {
     for (int j = 0; j < kJoints; ++j)
       for (int k = 0; k < 3; ++k) out[(i * kJoints + j) * 3 + k] = ws.joints[j][k];
   });
@@ -591,10 +604,8 @@ void batch_joint_centres(const BodyModel& model, const Eigen::Ref<const RowMatri
 
 void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out,
                    ThreadPool& pool) {
-  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) {
-    forward_kinematics(model, q, ws);
-    markers_from_joints(ws, out + i * kMarkers * 3);
-  });
+  for_each_posed(model, poses, pool,
+                 [&](std::size_t i, const Workspace& ws) { markers_from_joints(ws, out + i * kMarkers * 3); });
 }
 
 void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
