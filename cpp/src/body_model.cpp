@@ -524,16 +524,32 @@ double segment_distance_squared(const Vector3d& p0, const Vector3d& p1, const Ve
   return (w + s * u - t * v).squaredNorm();
 }
 
+namespace {
+// Boxes that miss each other by more than kMargin prove the segments' distance exceeds the largest
+// possible reach, far beyond rounding (mm, coordinates below 1e5), so skipping such pairs gives exactly
+// the full test's answer.
+constexpr double kMargin = 1.0;  // mm
+// How much limb l's axis box grows on every side: its largest radius and half the margin.
+double box_growth(const BodyModel& model, int l) {
+  return std::max(model.inner_radius(l, 0), model.inner_radius(l, 1)) + 0.5 * kMargin;
+}
+// The exact test of limbs i and j, axis segments [pi, ei] and [pj, ej]: closer than their radii there.
+bool limbs_touch(const BodyModel& model, int i, int j, const Vector3d& pi, const Vector3d& ei, const Vector3d& pj,
+                 const Vector3d& ej) {
+  double s, t;
+  const double d2 = segment_distance_squared(pi, ei, pj, ej, s, t);
+  const double reach = model.inner_radius(i, s) + model.inner_radius(j, t);
+  return d2 < reach * reach;
+}
+}  // namespace
+
 bool self_intersecting(const BodyModel& model, const Workspace& ws) {
   // Most limb pairs are far apart: a pair is tested exactly only when the boxes around its two axis
-  // segments, each grown by the largest radius of its limb, overlap on every axis. Boxes that miss each
-  // other by more than kMargin prove the segments' distance exceeds the largest possible reach, far
-  // beyond rounding (mm, coordinates below 1e5), so the answer is exactly that of the full test.
-  constexpr double kMargin = 1.0;  // mm
+  // segments, each grown by box_growth, overlap on every axis.
   Vector3d end[kLimbs], lo[kLimbs], hi[kLimbs];
   for (int l = 0; l < kLimbs; ++l) {
     end[l] = along_z(ws.limb[l], model.cone_length(l));
-    const double grow = std::max(model.inner_radius(l, 0), model.inner_radius(l, 1)) + 0.5 * kMargin;
+    const double grow = box_growth(model, l);
     lo[l] = ws.limb[l].t.cwiseMin(end[l]).array() - grow;
     hi[l] = ws.limb[l].t.cwiseMax(end[l]).array() + grow;
   }
@@ -543,12 +559,58 @@ bool self_intersecting(const BodyModel& model, const Workspace& ws) {
     if (lo[i].z() > hi[j].z() || lo[j].z() > hi[i].z() || lo[i].x() > hi[j].x() || lo[j].x() > hi[i].x() ||
         lo[i].y() > hi[j].y() || lo[j].y() > hi[i].y())
       continue;
-    double s, t;
-    const double d2 = segment_distance_squared(ws.limb[i].t, end[i], ws.limb[j].t, end[j], s, t);
-    const double reach = model.inner_radius(i, s) + model.inner_radius(j, t);
-    if (d2 < reach * reach) return true;
+    if (limbs_touch(model, i, j, ws.limb[i].t, end[i], ws.limb[j].t, end[j])) return true;
   }
   return false;
+}
+
+namespace {
+#if SWARMTRACK_X86_DISPATCH
+// self_intersecting for eight workspaces at once: the boxes of every pose in the lanes of a vector (the
+// same operations as above: the same boxes to the bit), then the exact test for each pose and pair
+// whose boxes overlap.
+SWARMTRACK_AVX512 void self_intersecting_avx512(const BodyModel& model, const Workspace* ws, int count, bool* out) {
+  const __mmask8 poses = static_cast<__mmask8>((1u << count) - 1);
+  constexpr long kStride = sizeof(Workspace) / sizeof(double);
+  const __m512i stride = _mm512_setr_epi64(0, kStride, 2 * kStride, 3 * kStride, 4 * kStride, 5 * kStride, 6 * kStride, 7 * kStride);
+  __m512d lo[kLimbs][3], hi[kLimbs][3];
+  for (int l = 0; l < kLimbs; ++l) {
+    // The limb's z axis and origin (its doubles 6 to 11: R column-major, then t), a pose per lane.
+    __m512d axis[6];
+    const double* first = reinterpret_cast<const double*>(ws) + l * 12 + 6;
+    for (int k = 0; k < 6; ++k) axis[k] = _mm512_mask_i64gather_pd(_mm512_setzero_pd(), poses, stride, first + k, 8);
+    const __m512d length = _mm512_set1_pd(model.cone_length(l)), grow = _mm512_set1_pd(box_growth(model, l));
+    for (int r = 0; r < 3; ++r) {
+      const __m512d t = axis[3 + r], end = _mm512_add_pd(t, _mm512_mul_pd(length, axis[r]));  // along_z
+      lo[l][r] = _mm512_sub_pd(_mm512_min_pd(t, end), grow), hi[l][r] = _mm512_add_pd(_mm512_max_pd(t, end), grow);
+    }
+  }
+  __mmask8 found = 0;
+  for (const auto& [i, j] : model.tested_pairs()) {
+    __mmask8 overlap = static_cast<__mmask8>(poses & ~found);
+    for (int r : {2, 0, 1})  // not (lo > hi), as the scalar test skips a pair
+      overlap = _mm512_mask_cmp_pd_mask(overlap, lo[i][r], hi[j][r], _CMP_NGT_UQ) &
+                _mm512_mask_cmp_pd_mask(overlap, lo[j][r], hi[i][r], _CMP_NGT_UQ);
+    for (unsigned m = overlap; m; m &= m - 1) {
+      const int p = __builtin_ctz(m);
+      const RigidFrame &a = ws[p].limb[i], &b = ws[p].limb[j];
+      if (limbs_touch(model, i, j, a.t, along_z(a, model.cone_length(i)), b.t, along_z(b, model.cone_length(j))))
+        found = static_cast<__mmask8>(found | 1u << p);
+    }
+  }
+  for (int p = 0; p < count; ++p) out[p] = found >> p & 1;
+}
+#endif
+}  // namespace
+
+void self_intersecting_lanes(const BodyModel& model, const Workspace* ws, int count, bool* out) {
+#if SWARMTRACK_X86_DISPATCH
+  if (cpu_has_avx512()) {
+    for (int b = 0; b < count; b += kPoseLanes) self_intersecting_avx512(model, ws + b, std::min(kPoseLanes, count - b), out + b);
+    return;
+  }
+#endif
+  for (int p = 0; p < count; ++p) out[p] = self_intersecting(model, ws[p]);
 }
 
 bool is_valid(const BodyModel& model, const double* q, Workspace& ws) {

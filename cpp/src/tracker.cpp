@@ -130,8 +130,10 @@ void Tracker::score_block(const double* const* q, int count, char* valid, double
   const auto t0 = clock::now();
   forward_kinematics_lanes(model_, within, posed, ws);
   const auto t1 = clock::now();
+  bool intersecting[kScoreBlock];
+  self_intersecting_lanes(model_, ws, posed, intersecting);
   for (int k = 0; k < count; ++k)
-    if (valid[k]) valid[k] = !self_intersecting(model_, ws[slot[k]]), passed += valid[k];
+    if (valid[k]) valid[k] = !intersecting[slot[k]], passed += valid[k];
   const auto t2 = clock::now();
   for (int k = 0; k < count; ++k)
     if (valid[k]) loglik[k] = likelihood_->evaluate_posed(ws[slot[k]]);

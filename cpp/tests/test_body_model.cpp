@@ -187,3 +187,23 @@ TEST(BodyModel, KinematicsInLanesIsTheScalarKinematicsBitForBit) {
       }
     }
 }
+
+TEST(BodyModel, SelfIntersectionInLanesIsTheScalarTest) {
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(23);
+  // Random poses within the limits: about half of them intersect. Every count from 1 to 19.
+  std::vector<Workspace> ws(400);
+  for (auto& w : ws) forward_kinematics(m, random_pose(m, rng).data(), w);
+  int intersecting = 0, total = 0;
+  for (int count = 1; count < 20; ++count)
+    for (int start = 0; start + count <= static_cast<int>(ws.size()); start += 29) {
+      bool out[19];
+      self_intersecting_lanes(m, ws.data() + start, count, out);
+      for (int k = 0; k < count; ++k) {
+        ASSERT_EQ(self_intersecting(m, ws[start + k]), out[k]) << "pose " << start + k << " of a block of " << count;
+        intersecting += out[k], ++total;
+      }
+    }
+  EXPECT_GT(intersecting, 100);  // both answers are exercised
+  EXPECT_GT(total - intersecting, 100);
+}

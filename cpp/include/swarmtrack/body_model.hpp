@@ -104,6 +104,8 @@ void markers_from_joints(const Workspace& ws, double* out);
 bool within_limits(const BodyModel& model, const double* q);
 // Needs forward_kinematics(model, q, ws) first.
 bool self_intersecting(const BodyModel& model, const Workspace& ws);
+// self_intersecting(model, ws[i]) -> out[i] for count workspaces; with AVX-512 kPoseLanes at a time.
+void self_intersecting_lanes(const BodyModel& model, const Workspace* ws, int count, bool* out);
 // The hard prior of one pose: within the joint limits and not self-intersecting (uses ws as scratch).
 bool is_valid(const BodyModel& model, const double* q, Workspace& ws);
 // Squared distance between segments [p0, p1] and [q0, q1], with the closest parameters s, t in [0, 1].
