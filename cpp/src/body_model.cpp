@@ -292,7 +292,7 @@ namespace {
 // forward_kinematics for eight poses at once, one per lane of a vector of 8 doubles. Every helper does
 // its scalar twin's operations in the same order (no contraction: -ffp-contract=off), so each lane is
 // that pose's forward_kinematics to the bit (tested). Eigen's 3x3 product sums its three terms left to
-// right, as rotate_lanes does.
+// right, as rotate8 does.
 typedef double D8 __attribute__((vector_size(64)));
 struct CosSin8 {
   D8 c, s;
@@ -582,7 +582,8 @@ SWARMTRACK_AVX512 void self_intersecting_avx512(const BodyModel& model, const Wo
     const __m512d length = _mm512_set1_pd(model.cone_length(l)), grow = _mm512_set1_pd(box_growth(model, l));
     for (int r = 0; r < 3; ++r) {
       const __m512d t = axis[3 + r], end = _mm512_add_pd(t, _mm512_mul_pd(length, axis[r]));  // along_z
-      lo[l][r] = _mm512_sub_pd(_mm512_min_pd(t, end), grow), hi[l][r] = _mm512_add_pd(_mm512_max_pd(t, end), grow);
+      // min_pd(end, t) is std::min(t, end), as Eigen's cwiseMin, also for NaN and signed zeros; so for max.
+      lo[l][r] = _mm512_sub_pd(_mm512_min_pd(end, t), grow), hi[l][r] = _mm512_add_pd(_mm512_max_pd(end, t), grow);
     }
   }
   __mmask8 found = 0;

@@ -194,6 +194,8 @@ TEST(BodyModel, SelfIntersectionInLanesIsTheScalarTest) {
   // Random poses within the limits: about half of them intersect. Every count from 1 to 19.
   std::vector<Workspace> ws(400);
   for (auto& w : ws) forward_kinematics(m, random_pose(m, rng).data(), w);
+  // Some with a NaN or an infinite coordinate (the scalar test then tests the pair exactly).
+  for (int i = 7; i < 400; i += 50) ws[i].limb[i % kLimbs].t[i % 3] = i % 100 == 7 ? NAN : INFINITY;
   int intersecting = 0, total = 0;
   for (int count = 1; count < 20; ++count)
     for (int start = 0; start + count <= static_cast<int>(ws.size()); start += 29) {

@@ -96,7 +96,7 @@ struct Workspace {
 
 void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws);
 // forward_kinematics of count poses (q[i] -> ws[i]), the same bits; with AVX-512 kPoseLanes poses at a
-// time, one per vector lane (about a quarter of the time per pose).
+// time, one per vector lane (about half the time per pose).
 constexpr int kPoseLanes = 8;
 void forward_kinematics_lanes(const BodyModel& model, const double* const* q, int count, Workspace* ws);
 // Markers from the joint centres of a Workspace: out is 15 x 3 row-major.

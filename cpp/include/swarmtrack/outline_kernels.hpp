@@ -3,8 +3,9 @@
 //
 // Data are laid out one lane per (camera, limb) (structure of arrays) and the loops have no branches, so
 // the compiler vectorises them over lanes: 4 cameras x 10 limbs = 40 lanes, computed with AVX-512 as two
-// vectors of 16 floats and one of 8 (not three of 16: an eighth less work). Single precision: these loops are bound by the divider and the square root, which take about
-// half as long per vector in float as in double, and a vector holds twice the lanes. Contour points come
+// vectors of 16 floats and one of 8 (not three of 16: an eighth less work). Single precision: these
+// loops are bound by the divider and the square root, which take about half as long per vector in
+// float as in double, and a vector holds twice the lanes. Contour points come
 // out at most about 1e-4 pixel from double precision (a thousandth of a sample step; tested), and the
 // NumPy reference does the same float32 operations in the same order.
 // cpp/kernels/outline_kernels.cpp is compiled once per x86-64 level (x86-64-v2, -v3 = AVX2, -v4 =
