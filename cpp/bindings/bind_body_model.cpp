@@ -100,15 +100,11 @@ void bind_body_model(py::module_& m) {
           for (Eigen::Index i = 0; i < q.rows(); ++i) out[i] = within_limits(b, q.row(i).data());
         });
       }, py::arg("poses"))
-      .def("self_intersecting", [](const BodyModel& b, const py::handle& poses) {
+      .def("self_intersecting", [](const BodyModel& b, const py::handle& poses, int threads) {
         return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
-          Workspace ws;
-          for (Eigen::Index i = 0; i < q.rows(); ++i) {
-            forward_kinematics(b, q.row(i).data(), ws);
-            out[i] = self_intersecting(b, ws);
-          }
+          batch_self_intersecting(b, q, out, pool_for(threads));
         });
-      }, py::arg("poses"))
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n,) some non-adjacent limbs intersect")
       .def("is_valid", [](const BodyModel& b, const py::handle& poses, int threads) {
         return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
           batch_is_valid(b, q, out, pool_for(threads));

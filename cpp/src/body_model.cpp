@@ -621,17 +621,11 @@ bool is_valid(const BodyModel& model, const double* q, Workspace& ws) {
 }
 
 namespace {
-template <typename PerPose>
-void for_each_pose(const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool, PerPose per_pose) {
-  pool.run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
-    Workspace ws;
-    for (std::size_t i = begin; i < end; ++i) per_pose(i, poses.row(static_cast<Eigen::Index>(i)).data(), ws);
-  }, 64);
-}
-// per_pose(i, ws) with ws holding pose i's forward kinematics, computed kPoseLanes poses at a time.
-template <typename PerPose>
-void for_each_posed(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool,
-                    PerPose per_pose) {
+// per_block(first, count, ws): poses first to first + count - 1 (at most kPoseLanes) in ws[0 .. count),
+// their forward kinematics computed in vector lanes.
+template <typename PerBlock>
+void for_each_block(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool,
+                    PerBlock per_block) {
   pool.run(static_cast<std::size_t>(poses.rows()), [&](std::size_t begin, std::size_t end, int) {
     Workspace ws[kPoseLanes];
     const double* q[kPoseLanes];
@@ -639,9 +633,17 @@ void for_each_posed(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>&
       const int count = static_cast<int>(std::min<std::size_t>(kPoseLanes, end - b));
       for (int k = 0; k < count; ++k) q[k] = poses.row(static_cast<Eigen::Index>(b + k)).data();
       forward_kinematics_lanes(model, q, count, ws);
-      for (int k = 0; k < count; ++k) per_pose(b + k, ws[k]);
+      per_block(b, count, ws);
     }
   }, 64);
+}
+// per_pose(i, ws) with ws holding pose i's forward kinematics.
+template <typename PerPose>
+void for_each_posed(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, ThreadPool& pool,
+                    PerPose per_pose) {
+  for_each_block(model, poses, pool, [&](std::size_t first, int count, const Workspace* ws) {
+    for (int k = 0; k < count; ++k) per_pose(first + k, ws[k]);
+  });
 }
 }  // namespace
 
@@ -671,9 +673,21 @@ void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& 
                  [&](std::size_t i, const Workspace& ws) { markers_from_joints(ws, out + i * kMarkers * 3); });
 }
 
+void batch_self_intersecting(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
+                             ThreadPool& pool) {
+  for_each_block(model, poses, pool, [&](std::size_t first, int count, const Workspace* ws) {
+    self_intersecting_lanes(model, ws, count, out + first);
+  });
+}
+
 void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
                     ThreadPool& pool) {
-  for_each_pose(poses, pool, [&](std::size_t i, const double* q, Workspace& ws) { out[i] = is_valid(model, q, ws); });
+  // is_valid pose by pose, in blocks (the kinematics of poses outside the limits go unused).
+  for_each_block(model, poses, pool, [&](std::size_t first, int count, const Workspace* ws) {
+    self_intersecting_lanes(model, ws, count, out + first);
+    for (std::size_t i = first; i < first + count; ++i)
+      out[i] = within_limits(model, poses.row(static_cast<Eigen::Index>(i)).data()) && !out[i];
+  });
 }
 
 }  // namespace swarmtrack

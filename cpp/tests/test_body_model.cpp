@@ -148,6 +148,7 @@ TEST(BodyModel, BatchResultsIndependentOfThreads) {
   std::mt19937_64 rng(9);
   RowMatrixXd poses(3000, kDof);
   for (int i = 0; i < poses.rows(); ++i) poses.row(i) = random_pose(m, rng).transpose();
+  for (int i = 0; i < poses.rows(); i += 5) poses(i, 6 + i % 25) = m.pose_parameters().upper[6 + i % 25] + 0.1;
   std::vector<double> a(poses.rows() * kMarkers * 3), b(a.size());
   std::unique_ptr<bool[]> va(new bool[poses.rows()]), vb(new bool[poses.rows()]);
   ThreadPool one(1), two(2);
@@ -156,7 +157,11 @@ TEST(BodyModel, BatchResultsIndependentOfThreads) {
   EXPECT_EQ(a, b);
   batch_is_valid(m, poses, va.get(), one);
   batch_is_valid(m, poses, vb.get(), two);
-  for (int i = 0; i < poses.rows(); ++i) ASSERT_EQ(va[i], vb[i]);
+  Workspace ws;
+  for (int i = 0; i < poses.rows(); ++i) {
+    ASSERT_EQ(va[i], vb[i]);
+    ASSERT_EQ(va[i], is_valid(m, poses.row(i).data(), ws)) << "pose " << i;
+  }
 }
 
 TEST(BodyModel, KinematicsInLanesIsTheScalarKinematicsBitForBit) {

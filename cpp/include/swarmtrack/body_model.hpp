@@ -120,6 +120,8 @@ void batch_joint_centres(const BodyModel& model, const Eigen::Ref<const RowMatri
                          ThreadPool& pool);
 void batch_markers(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out_n_15_3,
                    ThreadPool& pool);
+void batch_self_intersecting(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out,
+                             ThreadPool& pool);
 // out[i] = within limits and not self-intersecting.
 void batch_is_valid(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, bool* out, ThreadPool& pool);
 
