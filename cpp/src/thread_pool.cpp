@@ -47,6 +47,14 @@ constexpr std::uint64_t pack(std::uint32_t generation, std::uint32_t next) {
 constexpr std::uint32_t generation_of(std::uint64_t t) { return static_cast<std::uint32_t>(t >> 32); }
 constexpr std::uint32_t next_of(std::uint64_t t) { return static_cast<std::uint32_t>(t); }
 
+// A share's word: generation, then the share's unclaimed items [front, back).
+constexpr std::uint64_t pack_share(std::uint32_t generation, std::size_t front, std::size_t back) {
+  return (std::uint64_t{generation} << 32) | (std::uint64_t{front} << 16) | back;
+}
+constexpr std::size_t front_of(std::uint64_t s) { return (s >> 16) & 0xFFFF; }
+constexpr std::size_t back_of(std::uint64_t s) { return s & 0xFFFF; }
+constexpr std::size_t kMaxShareBatch = 0xFFFF;
+
 }  // namespace
 
 int ThreadPool::hardware_threads() {
@@ -66,6 +74,7 @@ std::shared_ptr<ThreadPool> ThreadPool::shared(int threads) {
 
 ThreadPool::ThreadPool(int threads) {
   if (threads <= 0) threads = hardware_threads();
+  share_ = std::make_unique<Share[]>(static_cast<std::size_t>(threads));
   for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { worker_loop(w); });
 }
 
@@ -76,6 +85,32 @@ ThreadPool::~ThreadPool() {
   }
   wake_.notify_all();
   for (auto& t : workers_) t.join();
+}
+
+bool ThreadPool::claim_share(std::uint32_t generation, int worker, std::size_t& begin, std::size_t& end) {
+  const std::size_t threads = static_cast<std::size_t>(size()), block = min_chunk_.load(std::memory_order_relaxed);
+  for (std::size_t k = 0; k < threads; ++k) {
+    const bool own = k == 0;
+    std::atomic<std::uint64_t>& word = share_[(static_cast<std::size_t>(worker) + k) % threads].word;
+    std::uint64_t s = word.load(std::memory_order_acquire);
+    for (;;) {
+      if (generation_of(s) != generation) return false;  // a newer batch: this one is finished
+      const std::size_t front = front_of(s), back = back_of(s);
+      if (front >= back) break;
+      const std::size_t left = back - front;
+      // The owner takes whole blocks; a thief half of what is left (at most a block), from the back,
+      // away from the owner's next block. (An owner halving its last blocks, to finish together, cost
+      // more in part-filled blocks than it saved in waiting.)
+      const std::size_t len = std::min(block, own ? left : (left + 1) / 2);
+      const std::uint64_t claimed = own ? pack_share(generation, front + len, back) : pack_share(generation, front, back - len);
+      if (word.compare_exchange_weak(s, claimed, std::memory_order_acq_rel, std::memory_order_acquire)) {
+        begin = own ? front : back - len;
+        end = begin + len;
+        return true;
+      }
+    }
+  }
+  return false;
 }
 
 void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
@@ -89,8 +124,14 @@ void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
       continue;
     }
     // n_ may already describe the next batch (the caller closes this one first, then sets n_ with
-    // release, read here with acquire): then the claim below fails, as the ticket has moved on.
+    // release, read here with acquire): then the claim below fails, as the ticket has moved on. So
+    // may shares_: then no share's word carries this generation.
     const std::size_t n = n_.load(std::memory_order_acquire), min_chunk = min_chunk_.load(std::memory_order_relaxed);
+    if (shares_.load(std::memory_order_relaxed)) {
+      std::size_t begin, end;
+      while (claim_share(generation, worker, begin, end)) run_chunk(begin, end, n, worker);
+      return;
+    }
     const std::size_t begin = next_of(t);
     if (begin >= n) return;
     const std::size_t left = n - begin;
@@ -98,22 +139,25 @@ void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
     if (!ticket_.compare_exchange_weak(t, pack(generation, static_cast<std::uint32_t>(begin + len)),
                                        std::memory_order_acq_rel, std::memory_order_acquire))
       continue;  // t now holds the current ticket
-    try {
-      (*job_.load(std::memory_order_relaxed))(begin, begin + len, worker);
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!error_) error_ = std::current_exception();
-      failed_.store(true, std::memory_order_relaxed);
-    }
-    // Whoever finishes the last item wakes the caller if it went to sleep. The caller says so before
-    // it checks the count for the last time (both sequentially consistent): either it sees the count,
-    // or this thread sees it sleeping and notifies under the mutex, which the caller holds until it
-    // waits.
-    if (completed_.fetch_add(len) + len == n && caller_sleeping_.load()) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_.notify_all();
-    }
+    run_chunk(begin, begin + len, n, worker);
     t = ticket_.load(std::memory_order_acquire);
+  }
+}
+
+void ThreadPool::run_chunk(std::size_t begin, std::size_t end, std::size_t n, int worker) {
+  try {
+    (*job_.load(std::memory_order_relaxed))(begin, end, worker);
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!error_) error_ = std::current_exception();
+    failed_.store(true, std::memory_order_relaxed);
+  }
+  // Whoever finishes the last item wakes the caller if it went to sleep. The caller says so before it
+  // checks the count for the last time (both sequentially consistent): either it sees the count, or
+  // this thread sees it sleeping and notifies under the mutex, which the caller holds until it waits.
+  if (completed_.fetch_add(end - begin) + (end - begin) == n && caller_sleeping_.load()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    done_.notify_all();
   }
 }
 
@@ -150,6 +194,26 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
     }
     return;
   }
+  run_batch(n, fn, min_chunk, false);
+}
+
+void ThreadPool::run_shares(std::size_t n, const ChunkFn& fn, std::size_t block) {
+  block = std::max<std::size_t>(block, 1);
+  if (size() == 1) {
+    for (std::size_t b = 0; b < n; b += block) fn(b, std::min(n, b + block), 0);
+    return;
+  }
+  if (n > kMaxShareBatch) {  // indices are 16-bit in a share: run huge ranges as several batches
+    for (std::size_t offset = 0; offset < n; offset += kMaxShareBatch) {
+      const std::size_t m = std::min(kMaxShareBatch, n - offset);
+      run_shares(m, [&](std::size_t b, std::size_t e, int w) { fn(offset + b, offset + e, w); }, block);
+    }
+    return;
+  }
+  if (n > 0) run_batch(n, fn, block, true);
+}
+
+void ThreadPool::run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool shares) {
   std::lock_guard<std::mutex> batch(run_mutex_);
   // Close the finished batch before changing its description: a worker still holding that batch's
   // last ticket could otherwise claim items of the next batch's n_ under the old generation.
@@ -157,8 +221,14 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
   ticket_.store(pack(generation, kClosed));
   job_.store(&fn, std::memory_order_relaxed);
   min_chunk_.store(min_chunk, std::memory_order_relaxed);
+  shares_.store(shares, std::memory_order_relaxed);
   completed_.store(0, std::memory_order_relaxed);
   failed_.store(false, std::memory_order_relaxed);
+  if (shares) {
+    const std::size_t threads = static_cast<std::size_t>(size());
+    for (std::size_t w = 0; w < threads; ++w)
+      share_[w].word.store(pack_share(generation, w * n / threads, (w + 1) * n / threads), std::memory_order_relaxed);
+  }
   n_.store(n, std::memory_order_release);
   ticket_.store(pack(generation, 0));  // opens and publishes the job (sequentially consistent, see worker_loop)
   if (sleeping_workers_.load() > 0) {

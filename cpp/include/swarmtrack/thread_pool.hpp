@@ -10,7 +10,8 @@
 // workers spin briefly (with a pause instruction) before they sleep on a condition variable, and the
 // caller likewise spins briefly for the last chunks. Chunks are "guided": each claim takes a share of
 // what is left, so a batch starts with big chunks (few claims) and ends with small ones (the threads
-// finish together).
+// finish together). run_shares() instead gives each thread its own share of the batch, for batches
+// whose items keep their data from one batch to the next.
 #pragma once
 
 #include <atomic>
@@ -40,6 +41,12 @@ class ThreadPool {
   // min_chunk: no chunk is smaller than this (except the last), and a batch of at most min_chunk items
   // runs on the calling thread alone (waking a worker would cost more than it saves).
   void run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk = 1);
+  // Like run(), but thread w (0 = the caller) owns the w-th contiguous share of [0, n) and runs it
+  // front to back in chunks of at most `block` items (smaller as the share runs out); a thread done
+  // with its share takes chunks from the back of the others'. Batch after batch the same items then
+  // run on the same core, where their data stays cached, and most chunks are whole vector blocks.
+  // Shares index 16-bit items: a batch of 65536 or more runs as several batches.
+  void run_shares(std::size_t n, const ChunkFn& fn, std::size_t block);
 
   static int hardware_threads();
   // The process's pool of this many threads (<= 0: all), created on first use. A tracking loop's
@@ -52,6 +59,13 @@ class ThreadPool {
   void worker_loop(int worker);
   // Claims and runs chunks of batch `generation` until none is left (or a newer batch has started).
   void run_chunks(std::uint32_t generation, int worker);
+  // run_shares' claims: from the front of worker's own share, else from the back of another's. False
+  // when no share of batch `generation` has items left.
+  // Runs items [begin, end) of the n in batch, records an exception, counts them done.
+  void run_chunk(std::size_t begin, std::size_t end, std::size_t n, int worker);
+  bool claim_share(std::uint32_t generation, int worker, std::size_t& begin, std::size_t& end);
+  // The batch's set-up, shared by run() and run_shares(): publishes fn for n items and joins in.
+  void run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool shares);
 
   std::vector<std::thread> workers_;
   // The batch: generation (high 32 bits) and the next unclaimed index (low 32 bits) in one word, so a
@@ -60,6 +74,13 @@ class ThreadPool {
   std::atomic<std::uint64_t> ticket_{0};
   std::atomic<const ChunkFn*> job_{nullptr};
   std::atomic<std::size_t> n_{0}, min_chunk_{1};
+  std::atomic<bool> shares_{false};  // the batch is run_shares'
+  // Per thread, its share: generation (high 32 bits), front and back (16 bits each), claimed by
+  // compare-and-swap like the ticket; each on its own cache line, as owner and thief both write it.
+  struct alignas(64) Share {
+    std::atomic<std::uint64_t> word{0};
+  };
+  std::unique_ptr<Share[]> share_;
   // Items of the current batch finished: the caller waits on this line, so it is not the claims' line.
   alignas(64) std::atomic<std::size_t> completed_{0};
   // Sleeping: workers wait on wake_ once their spin is over; the caller on done_. The fast path takes

@@ -82,7 +82,9 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     // P_0); then the velocity rule, clamped), is checked against the hard prior and, when valid, scored.
     if (it > 0) prepare_velocity(it - 1);
     std::vector<double> clock = pass_clock();
-    likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
+    // Each thread keeps its share of the particles from iteration to iteration (their rows stay in its
+    // cache) and scores them in whole blocks.
+    likelihood_->pool().run_shares(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
       double seconds = 0;
       for (int b = static_cast<int>(begin); b < static_cast<int>(end); b += kScoreBlock) {
         const int count = std::min(kScoreBlock, static_cast<int>(end) - b);
@@ -107,7 +109,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
           if (valid[i]) improve(i);
       }
       clock[static_cast<std::size_t>(worker)] += seconds;
-    }, 1);
+    }, kScoreBlock);
     long computed = 0;
     for (char ok : valid) computed += ok;
     // Invalid particles become copies of valid ones (with their likelihood); with none valid, their
