@@ -81,6 +81,50 @@ TEST(BodyModel, SegmentDistanceMatchesDenseSearch) {
   }
 }
 
+TEST(BodyModel, SegmentDistanceInLanesIsTheScalarDistanceBitForBit) {
+  // Every branch of the scalar code: general pairs (either end clamped), parallel and collinear ones,
+  // one or both segments a point, and lengths at the 1e-12 threshold.
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n(0, 100);
+  std::uniform_int_distribution<int> kind(0, 7);
+  int branches[4] = {0, 0, 0, 0};  // s at 0, s at 1, t at 0, t at 1 (clamped ends)
+  for (int trial = 0; trial < 500; ++trial) {
+    double c[4][3][kPoseLanes];  // p0, p1, q0, q1: coordinate k of lane l
+    for (int l = 0; l < kPoseLanes; ++l) {
+      Eigen::Vector3d p0(n(rng), n(rng), n(rng)), p1(n(rng), n(rng), n(rng));
+      Eigen::Vector3d q0(n(rng), n(rng), n(rng)), q1(n(rng), n(rng), n(rng));
+      switch (kind(rng)) {
+        case 0: q1 = q0 + (p1 - p0); break;                        // parallel
+        case 1: q0 = p0 + 0.3 * (p1 - p0), q1 = p0 + 1.7 * (p1 - p0); break;  // collinear, overlapping
+        case 2: p1 = p0; break;                                    // p a point
+        case 3: q1 = q0; break;                                    // q a point
+        case 4: p1 = p0, q1 = q0; break;                           // both points
+        case 5: p1 = p0 + Eigen::Vector3d(1e-6, 0, 0); break;      // |u|^2 = 1e-12
+        default: break;
+      }
+      const Eigen::Vector3d* ends[4] = {&p0, &p1, &q0, &q1};
+      for (int e = 0; e < 4; ++e)
+        for (int k = 0; k < 3; ++k) c[e][k][l] = (*ends[e])[k];
+    }
+    const double* rows[4][3];
+    for (int e = 0; e < 4; ++e)
+      for (int k = 0; k < 3; ++k) rows[e][k] = c[e][k];
+    double d2[kPoseLanes], s[kPoseLanes], t[kPoseLanes];
+    segment_distance_squared_lanes(rows[0], rows[1], rows[2], rows[3], d2, s, t);
+    for (int l = 0; l < kPoseLanes; ++l) {
+      Eigen::Vector3d v[4];
+      for (int e = 0; e < 4; ++e) v[e] = Eigen::Vector3d(c[e][0][l], c[e][1][l], c[e][2][l]);
+      double s1, t1;
+      const double e2 = segment_distance_squared(v[0], v[1], v[2], v[3], s1, t1);
+      ASSERT_EQ(std::memcmp(&e2, &d2[l], sizeof e2), 0) << "trial " << trial << " lane " << l << ": " << e2 << " " << d2[l];
+      ASSERT_EQ(std::memcmp(&s1, &s[l], sizeof s1), 0) << "trial " << trial << " lane " << l;
+      ASSERT_EQ(std::memcmp(&t1, &t[l], sizeof t1), 0) << "trial " << trial << " lane " << l;
+      branches[0] += s1 == 0, branches[1] += s1 == 1, branches[2] += t1 == 0, branches[3] += t1 == 1;
+    }
+  }
+  for (int b = 0; b < 4; ++b) EXPECT_GT(branches[b], 50) << "clamped end " << b;
+}
+
 TEST(BodyModel, WithinLimitsChecksEveryParameterAtItsBounds) {
   // Each parameter in turn at, just inside and just outside each bound, and NaN; the rest random inside.
   // (The AVX-512 path tests the 31 parameters in four vectors: this catches a lane it drops.)

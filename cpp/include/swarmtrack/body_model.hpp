@@ -112,6 +112,9 @@ bool is_valid(const BodyModel& model, const double* q, Workspace& ws);
 double segment_distance_squared(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                                 const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, double& s,
                                 double& t);
+// The same for kPoseLanes segment pairs at once, the same bits: p0[k][l] is coordinate k of pair l's p0.
+void segment_distance_squared_lanes(const double* const* p0, const double* const* p1, const double* const* q0,
+                                    const double* const* q1, double* d2, double* s, double* t);
 
 // Batches over (n, 31) row-major poses; outputs are caller-allocated row-major arrays.
 void batch_limb_frames(const BodyModel& model, const Eigen::Ref<const RowMatrixXd>& poses, double* out_n_10_4_4,
