@@ -53,7 +53,6 @@ constexpr std::uint64_t pack_share(std::uint32_t generation, std::size_t front, 
 }
 constexpr std::size_t front_of(std::uint64_t s) { return (s >> 16) & 0xFFFF; }
 constexpr std::size_t back_of(std::uint64_t s) { return s & 0xFFFF; }
-constexpr std::size_t kMaxShareBatch = 0xFFFF;
 
 }  // namespace
 
@@ -72,9 +71,9 @@ std::shared_ptr<ThreadPool> ThreadPool::shared(int threads) {
   return pool;
 }
 
-ThreadPool::ThreadPool(int threads) {
+ThreadPool::ThreadPool(int threads) : shares_(threads <= 0 ? hardware_threads() : threads) {
   if (threads <= 0) threads = hardware_threads();
-  share_ = std::make_unique<Share[]>(static_cast<std::size_t>(threads));
+  team_.size_ = threads;
   for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { worker_loop(w); });
 }
 
@@ -87,21 +86,31 @@ ThreadPool::~ThreadPool() {
   for (auto& t : workers_) t.join();
 }
 
-bool ThreadPool::claim_share(std::uint32_t generation, int worker, std::size_t& begin, std::size_t& end) {
-  const std::size_t threads = static_cast<std::size_t>(size()), block = min_chunk_.load(std::memory_order_relaxed);
-  for (std::size_t k = 0; k < threads; ++k) {
+Shares::Shares(int threads) : share_(std::make_unique<Share[]>(static_cast<std::size_t>(threads))), threads_(threads) {}
+
+void Shares::open(int w, std::uint32_t generation, std::size_t n) {
+  const std::size_t T = static_cast<std::size_t>(threads_), k = static_cast<std::size_t>(w);
+  share_[k].word.store(pack_share(generation, k * n / T, (k + 1) * n / T), std::memory_order_release);
+}
+
+bool Shares::claim(std::uint32_t generation, int worker, std::size_t block, bool steal, std::size_t& begin,
+                   std::size_t& end) {
+  const std::size_t T = static_cast<std::size_t>(threads_);
+  for (std::size_t k = 0; k < (steal ? T : 1); ++k) {
     const bool own = k == 0;
-    std::atomic<std::uint64_t>& word = share_[(static_cast<std::size_t>(worker) + k) % threads].word;
+    std::atomic<std::uint64_t>& word = share_[(static_cast<std::size_t>(worker) + k) % T].word;
     std::uint64_t s = word.load(std::memory_order_acquire);
     for (;;) {
-      if (generation_of(s) != generation) return false;  // a newer batch: this one is finished
+      if (generation_of(s) != generation) return false;  // another round: this one is finished
       const std::size_t front = front_of(s), back = back_of(s);
       if (front >= back) break;
-      const std::size_t left = back - front;
-      // The owner takes whole blocks; a thief half of what is left (at most a block), from the back,
-      // away from the owner's next block. (An owner halving its last blocks, to finish together, cost
-      // more in part-filled blocks than it saved in waiting.)
-      const std::size_t len = std::min(block, own ? left : (left + 1) / 2);
+      // The owner takes whole blocks while two are left, then (with others to share the end) halves the
+      // rest, down to two items, as one is hardly cheaper, so that the threads finish together; a thief
+      // takes half of what is left, at most a block.
+      const std::size_t left = back - front, half = (left + 1) / 2;
+      const std::size_t len = !own ? std::min(block, half)
+                              : T == 1 || left >= 2 * block ? std::min(block, left)
+                                                            : std::min(left, std::max<std::size_t>(2, half));
       const std::uint64_t claimed = own ? pack_share(generation, front + len, back) : pack_share(generation, front, back - len);
       if (word.compare_exchange_weak(s, claimed, std::memory_order_acq_rel, std::memory_order_acquire)) {
         begin = own ? front : back - len;
@@ -111,6 +120,23 @@ bool ThreadPool::claim_share(std::uint32_t generation, int worker, std::size_t& 
     }
   }
   return false;
+}
+
+void ThreadPool::Team::sync(const std::function<bool()>& idle) {
+  const std::uint32_t phase = phase_.load(std::memory_order_acquire);
+  if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == size_) {
+    arrived_.store(0, std::memory_order_relaxed);  // before the release below: the next round counts from 0
+    phase_.store(phase + 1, std::memory_order_release);
+    return;
+  }
+  bool more = static_cast<bool>(idle);
+  while (more && phase_.load(std::memory_order_acquire) == phase) more = idle();
+  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  for (int spins = 1; phase_.load(std::memory_order_acquire) == phase; ++spins) {
+    if (cancelled_.load(std::memory_order_relaxed)) throw Cancelled{};
+    if (spins % 64 != 0 || std::chrono::steady_clock::now() < deadline) cpu_relax();
+    else std::this_thread::yield();  // a thread of the team is not running: let it
+  }
 }
 
 void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
@@ -125,11 +151,11 @@ void ThreadPool::run_chunks(std::uint32_t generation, int worker) {
     }
     // n_ may already describe the next batch (the caller closes this one first, then sets n_ with
     // release, read here with acquire): then the claim below fails, as the ticket has moved on. So
-    // may shares_: then no share's word carries this generation.
+    // may team_batch_: then no share's word carries this generation.
     const std::size_t n = n_.load(std::memory_order_acquire), min_chunk = min_chunk_.load(std::memory_order_relaxed);
-    if (shares_.load(std::memory_order_relaxed)) {
+    if (team_batch_.load(std::memory_order_relaxed)) {  // each thread its own index
       std::size_t begin, end;
-      while (claim_share(generation, worker, begin, end)) run_chunk(begin, end, n, worker);
+      while (shares_.claim(generation, worker, 1, false, begin, end)) run_chunk(begin, end, n, worker);
       return;
     }
     const std::size_t begin = next_of(t);
@@ -197,23 +223,22 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
   run_batch(n, fn, min_chunk, false);
 }
 
-void ThreadPool::run_shares(std::size_t n, const ChunkFn& fn, std::size_t block) {
-  block = std::max<std::size_t>(block, 1);
-  if (size() == 1) {
-    for (std::size_t b = 0; b < n; b += block) fn(b, std::min(n, b + block), 0);
-    return;
-  }
-  if (n > kMaxShareBatch) {  // indices are 16-bit in a share: run huge ranges as several batches
-    for (std::size_t offset = 0; offset < n; offset += kMaxShareBatch) {
-      const std::size_t m = std::min(kMaxShareBatch, n - offset);
-      run_shares(m, [&](std::size_t b, std::size_t e, int w) { fn(offset + b, offset + e, w); }, block);
+void ThreadPool::run_team(const TeamFn& fn) {
+  team_.arrived_.store(0);
+  team_.cancelled_.store(false);
+  if (size() == 1) return fn(team_, 0);
+  run_batch(static_cast<std::size_t>(size()), [&](std::size_t, std::size_t, int worker) {
+    try {
+      fn(team_, worker);
+    } catch (const Team::Cancelled&) {  // another thread failed: its exception is the one to report
+    } catch (...) {
+      team_.cancelled_.store(true);
+      throw;
     }
-    return;
-  }
-  if (n > 0) run_batch(n, fn, block, true);
+  }, 1, true);
 }
 
-void ThreadPool::run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool shares) {
+void ThreadPool::run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool team) {
   std::lock_guard<std::mutex> batch(run_mutex_);
   // Close the finished batch before changing its description: a worker still holding that batch's
   // last ticket could otherwise claim items of the next batch's n_ under the old generation.
@@ -221,14 +246,11 @@ void ThreadPool::run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chu
   ticket_.store(pack(generation, kClosed));
   job_.store(&fn, std::memory_order_relaxed);
   min_chunk_.store(min_chunk, std::memory_order_relaxed);
-  shares_.store(shares, std::memory_order_relaxed);
+  team_batch_.store(team, std::memory_order_relaxed);
   completed_.store(0, std::memory_order_relaxed);
   failed_.store(false, std::memory_order_relaxed);
-  if (shares) {
-    const std::size_t threads = static_cast<std::size_t>(size());
-    for (std::size_t w = 0; w < threads; ++w)
-      share_[w].word.store(pack_share(generation, w * n / threads, (w + 1) * n / threads), std::memory_order_relaxed);
-  }
+  if (team)
+    for (int w = 0; w < size(); ++w) shares_.open(w, generation, n);
   n_.store(n, std::memory_order_release);
   ticket_.store(pack(generation, 0));  // opens and publishes the job (sequentially consistent, see worker_loop)
   if (sleeping_workers_.load() > 0) {

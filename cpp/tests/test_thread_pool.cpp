@@ -8,6 +8,7 @@
 
 #include "swarmtrack/thread_pool.hpp"
 
+using swarmtrack::Shares;
 using swarmtrack::ThreadPool;
 
 TEST(ThreadPool, EveryIndexExactlyOnce) {
@@ -58,41 +59,100 @@ TEST(ThreadPool, SharedPoolsArePerThreadCount) {
   EXPECT_EQ(ThreadPool::shared(0), ThreadPool::shared(ThreadPool::hardware_threads()));
 }
 
-TEST(ThreadPool, SharesRunEveryIndexOnceInBlocksWithinOneShare) {
-  for (int threads : {1, 2, 3}) {
-    ThreadPool pool(threads);
-    for (std::size_t n : {0u, 1u, 2u, 7u, 50u, 51u, 1000u, 65535u, 70000u})
+TEST(Shares, EveryIndexOnceInChunksWithinOneShareOwnersFromTheFront) {
+  for (int threads : {1, 2, 3})
+    for (std::size_t n : {1u, 2u, 7u, 50u, 51u, 1000u, 65535u})
       for (std::size_t block : {1u, 8u, 16u}) {
+        Shares shares(threads);
+        for (int w = 0; w < threads; ++w) shares.open(w, 7, n);
         std::vector<std::atomic<int>> hits(n);
-        std::atomic<int> too_long{0}, across{0};
-        pool.run_shares(n, [&](std::size_t b, std::size_t e, int worker) {
-          ASSERT_LT(worker, pool.size());
-          if (e - b > block) too_long++;
-          // Below 65536 items (a batch's most) each chunk lies in one thread's share [w n / T, (w + 1) n / T).
-          const std::size_t T = static_cast<std::size_t>(pool.size());
+        std::atomic<int> too_long{0}, across{0}, owner_out_of_order{0};
+        auto share_of = [&](std::size_t i) {
           std::size_t w = 0;
-          while ((w + 1) * n / T <= b) ++w;
-          if (n < 65536 && e > (w + 1) * n / T) across++;
-          for (std::size_t i = b; i < e; ++i) hits[i]++;
-        }, block);
+          while ((w + 1) * n / threads <= i) ++w;
+          return w;
+        };
+        std::vector<std::thread> team;
+        for (int w = 0; w < threads; ++w)
+          team.emplace_back([&, w] {
+            std::size_t b, e, next = w * n / threads;
+            while (shares.claim(7, w, block, true, b, e)) {
+              if (e - b > block) too_long++;
+              if (e - 1 < b || share_of(e - 1) != share_of(b)) across++;
+              if (share_of(b) == static_cast<std::size_t>(w)) {
+                if (b != next) owner_out_of_order++;
+                next = e;
+              }
+              for (std::size_t i = b; i < e; ++i) hits[i]++;
+            }
+          });
+        for (auto& t : team) t.join();
         for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(hits[i].load(), 1) << threads << " " << n << " " << block;
         EXPECT_EQ(too_long.load(), 0) << threads << " " << n << " " << block;
         EXPECT_EQ(across.load(), 0) << threads << " " << n << " " << block;
+        EXPECT_EQ(owner_out_of_order.load(), 0) << threads << " " << n << " " << block;
       }
+}
+
+TEST(Shares, ThievesTakeAnIdleThreadsShareFromTheBackAndOtherRoundsNothing) {
+  Shares shares(3);
+  for (int w = 0; w < 3; ++w) shares.open(w, 1, 90);
+  std::size_t b, e;
+  EXPECT_FALSE(shares.claim(2, 0, 8, true, b, e));  // another round
+  // Thread 2 never comes: threads 0 and 1 run their shares and then all of 2's, from its back.
+  std::vector<int> hits(90, 0);
+  std::size_t last_stolen_end = 90;
+  int stolen = 0;
+  for (int w : {0, 1})
+    while (shares.claim(1, w, 8, true, b, e)) {
+      for (std::size_t i = b; i < e; ++i) hits[i]++;
+      if (b >= 60) {
+        EXPECT_EQ(e, last_stolen_end);  // each theft the back of what is left
+        last_stolen_end = b, stolen += static_cast<int>(e - b);
+      }
+    }
+  for (int i = 0; i < 90; ++i) EXPECT_EQ(hits[i], 1) << i;
+  EXPECT_EQ(stolen, 30);
+  EXPECT_FALSE(shares.claim(1, 2, 8, true, b, e));
+  EXPECT_FALSE(shares.claim(1, 2, 8, false, b, e));
+}
+
+TEST(ThreadPool, TeamRunsEveryThreadAtOnceAndSyncOrdersTheRounds) {
+  for (int threads : {1, 2, 3}) {
+    ThreadPool pool(threads);
+    for (int repeat = 0; repeat < 3; ++repeat) {
+      std::vector<long> slot(static_cast<std::size_t>(threads), -1);
+      std::atomic<int> wrong{0}, ran{0};
+      pool.run_team([&](ThreadPool::Team& team, int w) {
+        EXPECT_EQ(team.size(), threads);
+        ran++;
+        for (long round = 0; round < 300; ++round) {
+          slot[static_cast<std::size_t>(w)] = round * 10 + w;  // plain writes, ordered by sync
+          team.sync();
+          for (int k = 0; k < threads; ++k)
+            if (slot[static_cast<std::size_t>(k)] != round * 10 + k) wrong++;
+          team.sync();
+        }
+      });
+      EXPECT_EQ(ran.load(), threads);
+      EXPECT_EQ(wrong.load(), 0);
+    }
   }
 }
 
-TEST(ThreadPool, SharesOfASlowThreadAreTakenByTheOthers) {
-  // The caller holds its first block for a while: the worker must finish its own share and take the
-  // caller's remaining items from the back, so the batch ends with the caller's first block.
-  ThreadPool pool(2);
-  for (int r = 0; r < 5; ++r) {
-    std::atomic<int> worker_items{0}, caller_items{0};
-    pool.run_shares(64, [&](std::size_t b, std::size_t e, int w) {
-      if (w == 0 && b == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      (w == 0 ? caller_items : worker_items) += static_cast<int>(e - b);
-    }, 8);
-    EXPECT_EQ(worker_items.load() + caller_items.load(), 64);
-    EXPECT_GT(worker_items.load(), 32) << "round " << r;  // its share and some of the caller's
+TEST(ThreadPool, TeamExceptionReachesTheCallerWithoutHangingTheOthers) {
+  ThreadPool pool(3);
+  for (int thrower : {0, 1, 2}) {
+    EXPECT_THROW(pool.run_team([&](ThreadPool::Team& team, int w) {
+      team.sync();
+      if (w == thrower) throw std::runtime_error("boom");
+      for (int r = 0; r < 10; ++r) team.sync();  // the others wait here for the thrower
+    }), std::runtime_error);
   }
+  std::atomic<int> ran{0};  // the pool and its team still work
+  pool.run_team([&](ThreadPool::Team& team, int) {
+    team.sync();
+    ran++;
+  });
+  EXPECT_EQ(ran.load(), 3);
 }

@@ -10,8 +10,8 @@
 // workers spin briefly (with a pause instruction) before they sleep on a condition variable, and the
 // caller likewise spins briefly for the last chunks. Chunks are "guided": each claim takes a share of
 // what is left, so a batch starts with big chunks (few claims) and ends with small ones (the threads
-// finish together). run_shares() instead gives each thread its own share of the batch, for batches
-// whose items keep their data from one batch to the next.
+// finish together). run_team() instead runs one function on every thread at once, for loops of short
+// rounds that meet at barriers.
 #pragma once
 
 #include <atomic>
@@ -27,6 +27,33 @@
 
 namespace swarmtrack {
 
+// Contiguous shares of [0, n), one per thread: thread w's is [w n / T, (w + 1) n / T). Its owner claims
+// it front to back, in blocks and then in halves of what is left; a thread done with its own takes
+// from the back of the others' (half of what is left, at most a block), away from the owner's next
+// chunk. So from round to round the same items go to the same thread, whose cache holds their data.
+// A share is one word (generation, front, back: 32 + 16 + 16 bits) claimed by compare-and-swap, on its
+// own cache line; a claim for another generation fails, so a thread late for one round cannot take
+// items of the next.
+class Shares {
+ public:
+  static constexpr std::size_t kMaxItems = 0xFFFF;
+  explicit Shares(int threads);
+  int threads() const { return threads_; }
+  // Opens round `generation` of thread w's share of [0, n), n <= kMaxItems (release: a thread that
+  // learns of the round through an acquire sees it).
+  void open(int w, std::uint32_t generation, std::size_t n);
+  // Thread `worker`'s next chunk of round `generation`, from its own share or (steal) the others';
+  // false when there is none.
+  bool claim(std::uint32_t generation, int worker, std::size_t block, bool steal, std::size_t& begin, std::size_t& end);
+
+ private:
+  struct alignas(64) Share {
+    std::atomic<std::uint64_t> word{0};
+  };
+  std::unique_ptr<Share[]> share_;
+  int threads_;
+};
+
 class ThreadPool {
  public:
   using ChunkFn = std::function<void(std::size_t begin, std::size_t end, int worker)>;
@@ -41,12 +68,30 @@ class ThreadPool {
   // min_chunk: no chunk is smaller than this (except the last), and a batch of at most min_chunk items
   // runs on the calling thread alone (waking a worker would cost more than it saves).
   void run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk = 1);
-  // Like run(), but thread w (0 = the caller) owns the w-th contiguous share of [0, n) and runs it
-  // front to back in chunks of at most `block` items (smaller as the share runs out); a thread done
-  // with its share takes chunks from the back of the others'. Batch after batch the same items then
-  // run on the same core, where their data stays cached, and most chunks are whole vector blocks.
-  // Shares index 16-bit items: a batch of 65536 or more runs as several batches.
-  void run_shares(std::size_t n, const ChunkFn& fn, std::size_t block);
+  // The threads of a run_team call. sync() returns once every thread of the team has called it: a spin
+  // barrier, as the rounds of a search are microseconds apart (a sleep and wake-up costs tens). An
+  // exception on one thread ends the others' sync() too, and run_team rethrows it.
+  class Team {
+   public:
+    int size() const { return size_; }
+    // idle() runs while the others are still to come, until it returns false: work that may be done
+    // early, for this thread alone (what it writes is published by the next sync, not this one).
+    void sync(const std::function<bool()>& idle = {});
+
+   private:
+    friend class ThreadPool;
+    struct Cancelled {};
+    int size_ = 1;
+    alignas(64) std::atomic<int> arrived_{0};
+    alignas(64) std::atomic<std::uint32_t> phase_{0};
+    std::atomic<bool> cancelled_{false};
+  };
+  using TeamFn = std::function<void(Team& team, int worker)>;
+  // fn(team, worker) on every thread of the pool at once (worker 0 = the caller); returns when all
+  // have returned. For a loop of short parallel rounds with a barrier between them, instead of a
+  // batch per round (each batch's start and end hand-offs cost about a microsecond). fn must not call
+  // this pool's run() or run_team().
+  void run_team(const TeamFn& fn);
 
   static int hardware_threads();
   // The process's pool of this many threads (<= 0: all), created on first use. A tracking loop's
@@ -59,13 +104,11 @@ class ThreadPool {
   void worker_loop(int worker);
   // Claims and runs chunks of batch `generation` until none is left (or a newer batch has started).
   void run_chunks(std::uint32_t generation, int worker);
-  // run_shares' claims: from the front of worker's own share, else from the back of another's. False
-  // when no share of batch `generation` has items left.
-  // Runs items [begin, end) of the n in batch, records an exception, counts them done.
+  // Runs items [begin, end) of the n in the batch, records an exception, counts them done.
   void run_chunk(std::size_t begin, std::size_t end, std::size_t n, int worker);
-  bool claim_share(std::uint32_t generation, int worker, std::size_t& begin, std::size_t& end);
-  // The batch's set-up, shared by run() and run_shares(): publishes fn for n items and joins in.
-  void run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool shares);
+  // The batch's set-up, shared by run() and run_team() (team: each thread its own index, claimed from
+  // shares_): publishes fn for n items and joins in.
+  void run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chunk, bool team);
 
   std::vector<std::thread> workers_;
   // The batch: generation (high 32 bits) and the next unclaimed index (low 32 bits) in one word, so a
@@ -74,13 +117,9 @@ class ThreadPool {
   std::atomic<std::uint64_t> ticket_{0};
   std::atomic<const ChunkFn*> job_{nullptr};
   std::atomic<std::size_t> n_{0}, min_chunk_{1};
-  std::atomic<bool> shares_{false};  // the batch is run_shares'
-  // Per thread, its share: generation (high 32 bits), front and back (16 bits each), claimed by
-  // compare-and-swap like the ticket; each on its own cache line, as owner and thief both write it.
-  struct alignas(64) Share {
-    std::atomic<std::uint64_t> word{0};
-  };
-  std::unique_ptr<Share[]> share_;
+  std::atomic<bool> team_batch_{false};
+  Shares shares_;  // a team batch's indices, opened under the batch's generation
+  Team team_;
   // Items of the current batch finished: the caller waits on this line, so it is not the claims' line.
   alignas(64) std::atomic<std::size_t> completed_{0};
   // Sleeping: workers wait on wake_ once their spin is over; the caller on done_. The fast path takes

@@ -42,9 +42,9 @@ struct CommonOptions {
 // (shared with the hard prior, which reuses them) and the evaluation itself. The search runs the hard
 // prior and the likelihood of a particle in one pass over the worker pool, so the time is summed per
 // thread and divided by the pool's thread count: seconds - likelihood_seconds is everything else
-// (sampling, hard prior, velocity updates, copies, pool start-up and load imbalance). The PSO variants
-// time a block of particles per phase (see score_block): their kinematics count for the poses that
-// pass the hard prior, at the block's mean time per pose.
+// (sampling, hard prior, velocity updates, copies, pool start-up, barriers and load imbalance). The PSO
+// variants time a block of particles per phase (see score_block): their kinematics count for the poses
+// that pass the hard prior, at the block's mean time per pose.
 struct Estimate {
   int frame = 0;
   RowMatrixXd particles;                  // (N, 31): particles (PF, APF) or personal bests (PSO variants)

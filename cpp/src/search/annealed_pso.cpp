@@ -33,14 +33,17 @@ SWARMTRACK_CLONES void eq4_velocity(const double* r, const double* P, double bet
 }
 }  // namespace
 
-void AnnealedPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
-                                  double* v) const {
+void AnnealedPSO::draw_velocity_randoms(int n, int i, double* r) const {
   // r = r1 | r2 | r3, one draw keyed by the particle, so the thread count changes nothing.
   constexpr int kBlocks = CounterRng::blocks_for(3 * kDof);
-  double r[4 * kBlocks];
+  static_assert(4 * kBlocks <= kVelocityRandoms, "normal_blocks writes whole blocks");
   rng_.normal_blocks(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
                      Stream::kVelocity, 0, r, kBlocks);
-  eq4_velocity(r, P_.data(), beta_, x, pbest, gbest.data(), v);
+}
+
+void AnnealedPSO::update_velocity(int /*n*/, const double* r, const double* x, const double* pbest, const double* gbest,
+                                  double* v) const {
+  eq4_velocity(r, P_.data(), beta_, x, pbest, gbest, v);
 }
 
 }  // namespace swarmtrack

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "swarmtrack/simd.hpp"
+
 namespace swarmtrack {
 
 void PsoOptions::validate() const {
@@ -16,15 +18,26 @@ SequentialPSO::SequentialPSO(std::shared_ptr<Likelihood> likelihood, const Motio
   options.validate();
 }
 
-void SequentialPSO::update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
-                                    double* v) const {
+void SequentialPSO::draw_velocity_randoms(int n, int i, double* r) const {
   // Uniforms 0..30 for the cognitive term, 31..61 for the social term, keyed by the particle, so the
   // thread count changes nothing.
-  double u[2 * kDof];
   rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n + 1),
-                Stream::kVelocity, 0, u, 2 * kDof);
-  for (int d = 0; d < kDof; ++d) v[d] = options_.chi * (v[d] + options_.c1 * u[d] * (pbest[d] - x[d]));
-  for (int d = 0; d < kDof; ++d) v[d] += options_.chi * options_.c2 * u[kDof + d] * (gbest[d] - x[d]);
+                Stream::kVelocity, 0, r, 2 * kDof);
+}
+
+namespace {
+// Clerc's constricted velocity over the 31 parameters, compiled per x86-64 level (no contraction: the
+// same bits on each).
+SWARMTRACK_CLONES void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x,
+                                            const double* pbest, const double* gbest, double* __restrict v) {
+  for (int d = 0; d < kDof; ++d) v[d] = chi * (v[d] + c1 * u[d] * (pbest[d] - x[d]));
+  for (int d = 0; d < kDof; ++d) v[d] += chi * c2 * u[kDof + d] * (gbest[d] - x[d]);
+}
+}  // namespace
+
+void SequentialPSO::update_velocity(int /*n*/, const double* u, const double* x, const double* pbest,
+                                    const double* gbest, double* v) const {
+  constricted_velocity(u, options_.chi, options_.c1, options_.c2, x, pbest, gbest, v);
 }
 
 }  // namespace swarmtrack

@@ -1,6 +1,7 @@
 #include "swarmtrack/search/swarm.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -32,33 +33,9 @@ void SwarmOptions::validate() const {
 }
 
 SwarmTracker::SwarmTracker(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const SwarmOptions& options)
-    : Tracker(std::move(likelihood), prior, options.common), swarm_(options) {
+    : Tracker(std::move(likelihood), prior, options.common), swarm_(options), claims_(likelihood_->pool().size()) {
   options.validate();
   p0_ = options.p0_scale * prior_.max_abs_diff;
-}
-
-void SwarmTracker::replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration,
-                                   const std::vector<char>& valid, Eigen::VectorXd& f, const Eigen::VectorXd* fallback_f,
-                                   std::vector<int>& unscored) const {
-  std::vector<int>& good = good_;
-  good.clear();
-  unscored.clear();
-  for (int i = 0; i < x.rows(); ++i)
-    if (valid[i]) good.push_back(i);
-  for (int i = 0; i < x.rows(); ++i) {
-    if (valid[i]) continue;
-    if (good.empty()) {
-      x.row(i) = fallback.row(i);
-      if (fallback_f) f[i] = (*fallback_f)[i];
-      else unscored.push_back(i);
-      continue;
-    }
-    const double u = rng_.uniform(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration, Stream::kReplace);
-    // A valid row never changes here, so it is its own state from before the replacement.
-    const int j = good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))];
-    x.row(i) = x.row(j);
-    f[i] = f[j];  // the same pose on the same frame: the same likelihood, bit for bit
-  }
 }
 
 void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
@@ -66,28 +43,51 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   constexpr int kNoiseBlocks = CounterRng::blocks_for(kDof);
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
+  ThreadPool& pool = likelihood_->pool();
+  const int T = pool.size();
   RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest(n, kDof);
   Eigen::VectorXd fp(n), f(n);
   std::vector<char> valid(n);
-  std::vector<int> unscored;
-  PoseVector gbest;
-  Eigen::Index g = 0;
-  int it = 0;
-  // Personal bests: at it = 0 reset to the starts, scored on this frame; later the better of the two.
-  auto improve = [&](int i) {
-    if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
+  // Per thread: its counts (a cache line of their own: they change during the moves, while the others
+  // read the global best's pose) and, after each iteration, the best personal best of its share
+  // [w n / T, (w + 1) n / T) (the first, as maxCoeff's), which the global best is chosen from.
+  struct alignas(64) ShareResult {
+    long computed = 0;
+    double likelihood_seconds = 0;
+    alignas(64) double value = 0;
+    int index = -1;
+    double pose[kDof];
   };
-  for (; it < M; ++it) {
-    // One pass over the pool per iteration: each particle moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift,
-    // P_0); then the velocity rule, clamped), is checked against the hard prior and, when valid, scored.
-    if (it > 0) prepare_velocity(it - 1);
-    std::vector<double> clock = pass_clock();
-    // Each thread keeps its share of the particles from iteration to iteration (their rows stay in its
-    // cache) and scores them in whole blocks.
-    likelihood_->pool().run_shares(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
-      double seconds = 0;
-      for (int b = static_cast<int>(begin); b < static_cast<int>(end); b += kScoreBlock) {
-        const int count = std::min(kScoreBlock, static_cast<int>(end) - b);
+  std::vector<ShareResult> result(static_cast<std::size_t>(T));
+  int iterations = 0;
+  ahead_.resize(static_cast<std::size_t>(2 * n * kVelocityRandoms));
+  drawn_for_.assign(static_cast<std::size_t>(2 * n), -1);
+  // One team for the frame: each iteration the threads move and score particles (their own share's
+  // first, then what is left of the others'), meet, each replaces the invalid particles of its own
+  // share and finds its share's best, and meet again. Two spin barriers an iteration instead of a batch
+  // over the pool and a serial step on the calling thread.
+  pool.run_team([&](ThreadPool::Team& team, int w) {
+    const int lo = w * n / T, hi = (w + 1) * n / T;
+    ShareResult& mine = result[static_cast<std::size_t>(w)];
+    std::vector<int> good;
+    good.reserve(static_cast<std::size_t>(n));
+    std::vector<double> best_so_far;  // the global best after each iteration, the same on every thread
+    const double* gbest = nullptr;
+    Workspace ws;
+    double randoms[kVelocityRandoms];
+    // Personal bests: at it = 0 reset to the starts, scored on this frame; later the better of the two.
+    auto improve = [&](int i, int it) {
+      if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
+    };
+    claims_.open(w, 0, static_cast<std::size_t>(n));
+    team.sync();
+    for (int it = 0; it < M; ++it) {
+      // Each particle moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift, P_0); then the velocity rule,
+      // clamped), is checked against the hard prior and, when valid, scored; a valid particle stays as
+      // it is, so its personal best follows at once.
+      std::size_t begin, end;
+      while (claims_.claim(static_cast<std::uint32_t>(it), w, kScoreBlock, true, begin, end)) {
+        const int b = static_cast<int>(begin), count = static_cast<int>(end - begin);
         const double* moved[kScoreBlock];
         for (int i = b; i < b + count; ++i) {
           double* xi = x.row(i).data();
@@ -96,46 +96,83 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
             rng_.normal_blocks(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
             for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
           } else {
+            const std::size_t k = static_cast<std::size_t>((it % 2) * n + i);
+            const double* r = &ahead_[k * kVelocityRandoms];
+            if (drawn_for_[k] != it) draw_velocity_randoms(it - 1, i, randoms), r = randoms;
             double* vi = v.row(i).data();
-            update_velocity(it - 1, i, xi, pbest.row(i).data(), gbest, vi);
+            update_velocity(it - 1, r, xi, pbest.row(i).data(), gbest, vi);
             clamp_and_move(vmax.data(), vi, xi);
           }
           moved[i - b] = xi;
         }
-        score_block(moved, count, valid.data() + b, f.data() + b, seconds);
-        // A valid particle stays as it is, so its personal best can follow now, on this thread; an
-        // invalid one's waits for its replacement below.
+        score_block(moved, count, valid.data() + b, f.data() + b, mine.likelihood_seconds);
         for (int i = b; i < b + count; ++i)
-          if (valid[i]) improve(i);
+          if (valid[i]) improve(i, it);
       }
-      clock[static_cast<std::size_t>(worker)] += seconds;
-    }, kScoreBlock);
-    long computed = 0;
-    for (char ok : valid) computed += ok;
-    // Invalid particles become copies of valid ones (with their likelihood); with none valid, their
-    // personal best (at it = 0 last frame's, which this frame has not scored yet).
-    replace_invalid(x, it == 0 ? pbest_ : pbest, static_cast<std::uint32_t>(it), valid, f, it == 0 ? nullptr : &fp,
-                    unscored);
-    account(clock, n, computed, out);
-    if (!unscored.empty()) {
-      RowMatrixXd rows(static_cast<Eigen::Index>(unscored.size()), kDof);
-      for (std::size_t k = 0; k < unscored.size(); ++k) rows.row(static_cast<Eigen::Index>(k)) = x.row(unscored[k]);
-      Eigen::VectorXd fr;
-      evaluate(rows, fr, out);
-      out.evaluations -= static_cast<long>(unscored.size());  // already counted above
-      for (std::size_t k = 0; k < unscored.size(); ++k) f[unscored[k]] = fr[static_cast<Eigen::Index>(k)];
+      // While the others finish, draw the next iteration's random numbers of this share's first
+      // particles (the ones this thread will move first).
+      int ahead = lo;
+      team.sync([&] {
+        if (it + 1 >= M || ahead >= hi) return false;
+        const std::size_t k = static_cast<std::size_t>(((it + 1) % 2) * n + ahead);
+        draw_velocity_randoms(it, ahead, &ahead_[k * kVelocityRandoms]);
+        drawn_for_[k] = it + 1;
+        ++ahead;
+        return true;
+      });
+      // What all particles share in the next iteration's velocity rule (read only in the moves above).
+      if (w == 0 && it + 1 < M) prepare_velocity(it);
+      claims_.open(w, static_cast<std::uint32_t>(it + 1), static_cast<std::size_t>(n));
+      // Invalid particles become copies of randomly chosen valid ones (with their likelihood: the same
+      // pose on the same frame, bit for bit); with none valid, their personal best (at it = 0 last
+      // frame's, scored now). Valid rows do not change here, so any thread may read them.
+      good.clear();
+      for (int i = 0; i < n; ++i)
+        if (valid[i]) good.push_back(i);
+      for (int i = lo; i < hi; ++i) {
+        if (valid[i]) {
+          ++mine.computed;
+          continue;
+        }
+        if (!good.empty()) {
+          const double u = rng_.uniform(frame, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(it), Stream::kReplace);
+          const int j = good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))];
+          x.row(i) = x.row(j);
+          f[i] = f[j];
+        } else if (it > 0) {
+          x.row(i) = pbest.row(i);
+          f[i] = fp[i];
+        } else {
+          x.row(i) = pbest_.row(i);
+          const auto t0 = std::chrono::steady_clock::now();
+          f[i] = likelihood_->evaluate_one(x.row(i).data(), ws);
+          mine.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          ++mine.computed;
+        }
+        improve(i, it);
+      }
+      mine.index = -1;
+      for (int i = lo; i < hi; ++i)
+        if (mine.index < 0 || fp[i] > mine.value) mine.index = i, mine.value = fp[i];
+      if (mine.index >= 0) std::copy_n(pbest.row(mine.index).data(), kDof, mine.pose);
+      team.sync();
+      // The global best: the first share's on a tie, so the first particle's, as maxCoeff.
+      const ShareResult* top = nullptr;
+      for (const ShareResult& r : result)
+        if (r.index >= 0 && (!top || r.value > top->value)) top = &r;
+      best_so_far.push_back(top->value);
+      if (w == 0) out.best_per_iteration.push_back(top->value), iterations = it + 1;
+      const int done = it + 1;
+      if (swarm_.early_stop && done >= swarm_.min_iterations && done > swarm_.stop_patience &&
+          best_so_far[done - 1] - best_so_far[done - 1 - swarm_.stop_patience] < swarm_.stop_tolerance)
+        break;
+      gbest = top->pose;  // rewritten only after the next iteration's moves
     }
-    for (int i = 0; i < n; ++i)
-      if (!valid[i]) improve(i);
-    fp.maxCoeff(&g);
-    out.best_per_iteration.push_back(fp[g]);
-    out.iterations = it + 1;
-    const int done = it + 1;
-    if (swarm_.early_stop && done >= swarm_.min_iterations && done > swarm_.stop_patience &&
-        out.best_per_iteration[done - 1] - out.best_per_iteration[done - 1 - swarm_.stop_patience] < swarm_.stop_tolerance)
-      break;
-    gbest = pbest.row(g).transpose();
-  }
+  });
+  out.iterations = iterations;
+  out.evaluations += static_cast<long>(n) * iterations;
+  for (const ShareResult& r : result)
+    out.computed_evaluations += r.computed, out.likelihood_seconds += r.likelihood_seconds / T;
   pbest_ = pbest;
   out.particles = pbest;
   out.log_likelihoods = fp;

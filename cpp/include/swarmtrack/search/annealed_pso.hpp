@@ -22,8 +22,9 @@ class AnnealedPSO : public SwarmTracker {
 
  protected:
   void prepare_velocity(int n) override;
-  void update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+  void update_velocity(int n, const double* r, const double* x, const double* pbest, const double* gbest,
                        double* v) const override;
+  void draw_velocity_randoms(int n, int i, double* r) const override;
 
  private:
   ApsoOptions options_;

@@ -4,6 +4,7 @@
 // the maximum inter-frame difference, and the output weights the personal bests by their likelihood.
 #pragma once
 
+#include "swarmtrack/thread_pool.hpp"
 #include "swarmtrack/tracker.hpp"
 
 namespace swarmtrack {
@@ -32,23 +33,27 @@ class SwarmTracker : public Tracker {
   void search(const PoseVector& shift, Estimate& out) override;
   void reset(const RowMatrixXd& particles) override { pbest_ = particles; }
   // The strategy's velocity rule for iteration n (before clamping), one particle at a time on a pool
-  // thread: x, pbest and v are that particle's rows (31 values); v holds the previous velocity on entry.
-  // prepare_velocity(n) runs first, on the calling thread, for what all particles share.
+  // thread: r its random numbers (draw_velocity_randoms), x, pbest and v its rows (31 values); v holds
+  // the previous velocity on entry. prepare_velocity(n) runs first, on one thread while no velocity is
+  // updated, for what all particles share.
   virtual void prepare_velocity(int /*n*/) {}
-  virtual void update_velocity(int n, int i, const double* x, const double* pbest, const PoseVector& gbest,
+  virtual void update_velocity(int n, const double* r, const double* x, const double* pbest, const double* gbest,
                                double* v) const = 0;
-  // Replaces invalid rows of x by copies of randomly chosen valid rows and copies their likelihood f;
-  // with no valid row, by fallback's row and fallback_f's value, or (fallback_f null) lists the row
-  // in unscored for the caller to score.
-  void replace_invalid(RowMatrixXd& x, const RowMatrixXd& fallback, std::uint32_t iteration, const std::vector<char>& valid,
-                       Eigen::VectorXd& f, const Eigen::VectorXd* fallback_f, std::vector<int>& unscored) const;
-
+  // Particle i's random numbers for iteration n's velocity rule, at most kVelocityRandoms of them, keyed
+  // by (frame, particle, iteration) only: a thread waiting for the others draws the next iteration's.
+  static constexpr int kVelocityRandoms = 96;
+  virtual void draw_velocity_randoms(int n, int i, double* r) const = 0;
   SwarmOptions swarm_;
   PoseVector p0_;
   RowMatrixXd pbest_;
 
  private:
-  mutable std::vector<int> good_;  // replace_invalid's scratch (the calling thread only)
+  Shares claims_;  // the particles of an iteration, a share per thread of the pool
+  // Velocity random numbers drawn ahead: ahead_[(k n + i) kVelocityRandoms ...] holds particle i's for
+  // iteration drawn_for_[k n + i], k = its parity (two, as one iteration's are read while the next's
+  // are drawn).
+  std::vector<double> ahead_;
+  std::vector<int> drawn_for_;
 };
 
 }  // namespace swarmtrack
