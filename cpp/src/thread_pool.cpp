@@ -224,9 +224,10 @@ void ThreadPool::run(std::size_t n, const ChunkFn& fn, std::size_t min_chunk) {
 }
 
 void ThreadPool::run_team(const TeamFn& fn) {
-  team_.arrived_.store(0);
-  team_.cancelled_.store(false);
-  if (size() == 1) return fn(team_, 0);
+  if (size() == 1) {
+    Team alone;  // its sync() returns at once
+    return fn(alone, 0);
+  }
   run_batch(static_cast<std::size_t>(size()), [&](std::size_t, std::size_t, int worker) {
     try {
       fn(team_, worker);
@@ -249,8 +250,11 @@ void ThreadPool::run_batch(std::size_t n, const ChunkFn& fn, std::size_t min_chu
   team_batch_.store(team, std::memory_order_relaxed);
   completed_.store(0, std::memory_order_relaxed);
   failed_.store(false, std::memory_order_relaxed);
-  if (team)
+  if (team) {  // under run_mutex_, as team_ is the pool's: one team at a time
+    team_.arrived_.store(0, std::memory_order_relaxed);
+    team_.cancelled_.store(false, std::memory_order_relaxed);
     for (int w = 0; w < size(); ++w) shares_.open(w, generation, n);
+  }
   n_.store(n, std::memory_order_release);
   ticket_.store(pack(generation, 0));  // opens and publishes the job (sequentially consistent, see worker_loop)
   if (sleeping_workers_.load() > 0) {
