@@ -41,7 +41,7 @@ void AnnealedPSO::draw_velocity_randoms(int n, int i, double* r) const {
                      Stream::kVelocity, 0, r, kBlocks);
 }
 
-void AnnealedPSO::update_velocity(int /*n*/, const double* r, const double* x, const double* pbest, const double* gbest,
+void AnnealedPSO::update_velocity(const double* r, const double* x, const double* pbest, const double* gbest,
                                   double* v) const {
   eq4_velocity(r, P_.data(), beta_, x, pbest, gbest, v);
 }

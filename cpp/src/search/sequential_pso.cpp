@@ -35,8 +35,8 @@ SWARMTRACK_CLONES void constricted_velocity(const double* u, double chi, double 
 }
 }  // namespace
 
-void SequentialPSO::update_velocity(int /*n*/, const double* u, const double* x, const double* pbest,
-                                    const double* gbest, double* v) const {
+void SequentialPSO::update_velocity(const double* u, const double* x, const double* pbest, const double* gbest,
+                                    double* v) const {
   constricted_velocity(u, options_.chi, options_.c1, options_.c2, x, pbest, gbest, v);
 }
 

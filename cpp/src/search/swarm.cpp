@@ -100,7 +100,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
             const double* r = &ahead_[k * kVelocityRandoms];
             if (drawn_for_[k] != it) draw_velocity_randoms(it - 1, i, randoms), r = randoms;
             double* vi = v.row(i).data();
-            update_velocity(it - 1, r, xi, pbest.row(i).data(), gbest, vi);
+            update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
             clamp_and_move(vmax.data(), vi, xi);
           }
           moved[i - b] = xi;

@@ -22,7 +22,7 @@ class AnnealedPSO : public SwarmTracker {
 
  protected:
   void prepare_velocity(int n) override;
-  void update_velocity(int n, const double* r, const double* x, const double* pbest, const double* gbest,
+  void update_velocity(const double* r, const double* x, const double* pbest, const double* gbest,
                        double* v) const override;
   void draw_velocity_randoms(int n, int i, double* r) const override;
 

@@ -20,7 +20,7 @@ class SequentialPSO : public SwarmTracker {
   const PsoOptions& options() const { return options_; }
 
  protected:
-  void update_velocity(int n, const double* r, const double* x, const double* pbest, const double* gbest,
+  void update_velocity(const double* r, const double* x, const double* pbest, const double* gbest,
                        double* v) const override;
   void draw_velocity_randoms(int n, int i, double* r) const override;
 

@@ -33,11 +33,11 @@ class SwarmTracker : public Tracker {
   void search(const PoseVector& shift, Estimate& out) override;
   void reset(const RowMatrixXd& particles) override { pbest_ = particles; }
   // The strategy's velocity rule for iteration n (before clamping), one particle at a time on a pool
-  // thread: r its random numbers (draw_velocity_randoms), x, pbest and v its rows (31 values); v holds
-  // the previous velocity on entry. prepare_velocity(n) runs first, on one thread while no velocity is
-  // updated, for what all particles share.
+  // thread: r its random numbers (draw_velocity_randoms(n, i, r)), x, pbest and v its rows (31 values);
+  // v holds the previous velocity on entry. prepare_velocity(n) runs first, on one thread while no
+  // velocity is updated, for what all particles share.
   virtual void prepare_velocity(int /*n*/) {}
-  virtual void update_velocity(int n, const double* r, const double* x, const double* pbest, const double* gbest,
+  virtual void update_velocity(const double* r, const double* x, const double* pbest, const double* gbest,
                                double* v) const = 0;
   // Particle i's random numbers for iteration n's velocity rule, at most kVelocityRandoms of them, keyed
   // by (frame, particle, iteration) only: a thread waiting for the others draws the next iteration's.
