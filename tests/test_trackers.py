@@ -96,6 +96,8 @@ def test_bad_input(walk):
         st.ApsoOptions(budget=0)
     with pytest.raises(ValueError, match="budget must be at least 1 evaluation per frame, got -5"):
         st.ApfOptions(budget=-5)
+    with pytest.raises(ValueError, match="particles must be at most 65535, got 70000"):
+        st.PsoOptions(particles=70000, budget=140000)
     with pytest.raises(ValueError, match="alpha0 must be in \\(0, 1\\)"):
         st.ApsoOptions(alpha0=1.5)
     with pytest.raises(ValueError, match="survival_rate"):

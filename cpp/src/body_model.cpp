@@ -441,9 +441,6 @@ SWARMTRACK_AVX512 void forward_kinematics_avx512(const BodyModel& model, const d
   }
 }
 #endif
-}  // namespace
-
-namespace {
 // Fewer poses than this go through the scalar code: a vector group costs about as much for one pose as
 // for eight (forward kinematics: 2000 against 660 cycles a pose, self-intersection 580 against 210).
 constexpr int kMinLanes = 3;
@@ -453,7 +450,6 @@ void forward_kinematics_lanes(const BodyModel& model, const double* const* q, in
   if (count <= 0) return;
 #if SWARMTRACK_X86_DISPATCH
   if (cpu_has_avx512()) {
-    // A group of one or two poses is faster one by one (the lanes' cost hardly depends on their number).
     int b = 0;
     for (; count - b >= kMinLanes; b += kPoseLanes) forward_kinematics_avx512(model, q + b, std::min(kPoseLanes, count - b), ws + b);
     for (; b < count; ++b) forward_kinematics(model, q[b], ws[b]);

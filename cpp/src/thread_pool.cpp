@@ -122,21 +122,19 @@ bool Shares::claim(std::uint32_t generation, int worker, std::size_t block, bool
   return false;
 }
 
-void ThreadPool::Team::sync(const std::function<bool()>& idle) {
-  const std::uint32_t phase = phase_.load(std::memory_order_acquire);
-  if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == size_) {
-    arrived_.store(0, std::memory_order_relaxed);  // before the release below: the next round counts from 0
-    phase_.store(phase + 1, std::memory_order_release);
-    return;
-  }
-  bool more = static_cast<bool>(idle);
-  while (more && phase_.load(std::memory_order_acquire) == phase) more = idle();
-  const auto deadline = std::chrono::steady_clock::now() + kSpin;
-  for (int spins = 1; phase_.load(std::memory_order_acquire) == phase; ++spins) {
-    if (cancelled_.load(std::memory_order_relaxed)) throw Cancelled{};
-    if (spins % 64 != 0 || std::chrono::steady_clock::now() < deadline) cpu_relax();
-    else std::this_thread::yield();  // a thread of the team is not running: let it
-  }
+bool ThreadPool::Team::arrive(std::uint32_t& phase) {
+  phase = phase_.load(std::memory_order_acquire);
+  if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 < size_) return false;
+  arrived_.store(0, std::memory_order_relaxed);  // before the release below: the next round counts from 0
+  phase_.store(phase + 1, std::memory_order_release);
+  return true;
+}
+
+void ThreadPool::Team::wait(std::uint32_t phase) {
+  auto over = [&] { return phase_.load(std::memory_order_acquire) != phase || cancelled_.load(std::memory_order_relaxed); };
+  if (!spin_until(over))
+    while (!over()) std::this_thread::yield();  // a thread of the team is not running: let it
+  if (phase_.load(std::memory_order_acquire) == phase) throw Cancelled{};
 }
 
 void ThreadPool::run_chunks(std::uint32_t generation, int worker) {

@@ -38,7 +38,6 @@ class Shares {
  public:
   static constexpr std::size_t kMaxItems = 0xFFFF;
   explicit Shares(int threads);
-  int threads() const { return threads_; }
   // Opens round `generation` of thread w's share of [0, n), n <= kMaxItems (release: a thread that
   // learns of the round through an acquire sees it).
   void open(int w, std::uint32_t generation, std::size_t n);
@@ -74,13 +73,27 @@ class ThreadPool {
   class Team {
    public:
     int size() const { return size_; }
+    void sync() { sync([] { return false; }); }
     // idle() runs while the others are still to come, until it returns false: work that may be done
-    // early, for this thread alone (what it writes is published by the next sync, not this one).
-    void sync(const std::function<bool()>& idle = {});
+    // early, for this thread alone (what it writes is published by the next sync, not this one). A
+    // template, not a std::function: the search calls it every iteration, and its capture would be
+    // allocated each time.
+    template <typename Idle>
+    void sync(Idle&& idle) {
+      std::uint32_t phase;
+      if (arrive(phase)) return;
+      while (phase_.load(std::memory_order_acquire) == phase && idle()) {
+      }
+      wait(phase);
+    }
 
    private:
     friend class ThreadPool;
     struct Cancelled {};
+    // Counts this thread in; true when it came last and so released the others. Else phase is the
+    // round to wait out.
+    bool arrive(std::uint32_t& phase);
+    void wait(std::uint32_t phase);
     int size_ = 1;
     alignas(64) std::atomic<int> arrived_{0};
     alignas(64) std::atomic<std::uint32_t> phase_{0};

@@ -22,6 +22,9 @@ SWARMTRACK_CLONES void clamp_and_move(const double* vmax, double* v, double* x) 
 void SwarmOptions::validate() const {
   common.validate();
   if (particles < 2) throw std::invalid_argument("particles must be >= 2");
+  if (static_cast<std::size_t>(particles) > Shares::kMaxItems)  // the pool's shares index 16-bit items
+    throw std::invalid_argument("particles must be at most " + std::to_string(Shares::kMaxItems) + ", got " +
+                                std::to_string(particles));
   if (common.budget < particles)
     throw std::invalid_argument("budget " + std::to_string(common.budget) + " is smaller than one iteration of " +
                                 std::to_string(particles) + " particles");
