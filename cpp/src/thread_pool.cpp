@@ -88,9 +88,9 @@ ThreadPool::~ThreadPool() {
 
 Shares::Shares(int threads) : share_(std::make_unique<Share[]>(static_cast<std::size_t>(threads))), threads_(threads) {}
 
-void Shares::open(int w, std::uint32_t generation, std::size_t n) {
-  const std::size_t T = static_cast<std::size_t>(threads_), k = static_cast<std::size_t>(w);
-  share_[k].word.store(pack_share(generation, k * n / T, (k + 1) * n / T), std::memory_order_release);
+void Shares::open(int w, std::uint32_t generation, std::size_t n, std::size_t from) {
+  const std::size_t T = static_cast<std::size_t>(threads_), k = static_cast<std::size_t>(w), end = (k + 1) * n / T;
+  share_[k].word.store(pack_share(generation, std::min(end, std::max(from, k * n / T)), end), std::memory_order_release);
 }
 
 bool Shares::claim(std::uint32_t generation, int worker, std::size_t block, bool steal, std::size_t& begin,
@@ -110,7 +110,7 @@ bool Shares::claim(std::uint32_t generation, int worker, std::size_t block, bool
       const std::size_t left = back - front, half = (left + 1) / 2;
       const std::size_t len = !own ? std::min(block, half)
                               : T == 1 || left >= 2 * block ? std::min(block, left)
-                                                            : std::min(left, std::max<std::size_t>(2, half));
+                                                            : std::min(left, half);
       const std::uint64_t claimed = own ? pack_share(generation, front + len, back) : pack_share(generation, front, back - len);
       if (word.compare_exchange_weak(s, claimed, std::memory_order_acq_rel, std::memory_order_acquire)) {
         begin = own ? front : back - len;

@@ -116,14 +116,9 @@ bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, do
   return true;
 }
 
-void Tracker::score_block(const double* const* q, int count, char* valid, double* loglik,
-                          double& likelihood_seconds) const {
+double Tracker::hard_prior_block(const double* const* q, int count, char* valid, Workspace* ws, int* slot) const {
   using clock = std::chrono::steady_clock;
-  // This thread's scratch, built once: constructing 16 workspaces per call cost about 140 ns (forward
-  // kinematics overwrites everything later read).
-  thread_local Workspace ws[kScoreBlock];
   int posed = 0, passed = 0;
-  int slot[kScoreBlock];  // particle k's workspace, when it is within the limits
   const double* within[kScoreBlock];
   for (int k = 0; k < count; ++k)
     if ((valid[k] = within_limits(model_, q[k]))) slot[k] = posed, within[posed++] = q[k];
@@ -134,11 +129,7 @@ void Tracker::score_block(const double* const* q, int count, char* valid, double
   self_intersecting_lanes(model_, ws, posed, intersecting);
   for (int k = 0; k < count; ++k)
     if (valid[k]) valid[k] = !intersecting[slot[k]], passed += valid[k];
-  const auto t2 = clock::now();
-  for (int k = 0; k < count; ++k)
-    if (valid[k]) loglik[k] = likelihood_->evaluate_posed(ws[slot[k]]);
-  const double kinematics = posed ? std::chrono::duration<double>(t1 - t0).count() * passed / posed : 0.0;
-  likelihood_seconds += kinematics + std::chrono::duration<double>(clock::now() - t2).count();
+  return posed ? std::chrono::duration<double>(t1 - t0).count() * passed / posed : 0.0;
 }
 
 std::vector<double> Tracker::pass_clock() const { return std::vector<double>(likelihood_->pool().size(), 0.0); }

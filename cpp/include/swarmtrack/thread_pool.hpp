@@ -38,9 +38,10 @@ class Shares {
  public:
   static constexpr std::size_t kMaxItems = 0xFFFF;
   explicit Shares(int threads);
-  // Opens round `generation` of thread w's share of [0, n), n <= kMaxItems (release: a thread that
-  // learns of the round through an acquire sees it).
-  void open(int w, std::uint32_t generation, std::size_t n);
+  // Opens round `generation` of thread w's share of [0, n), n <= kMaxItems, from item `from` on (the
+  // items before it are its owner's alone), with release: a thread that learns of the round through an
+  // acquire sees it.
+  void open(int w, std::uint32_t generation, std::size_t n, std::size_t from = 0);
   // Thread `worker`'s next chunk of round `generation`, from its own share or (steal) the others';
   // false when there is none.
   bool claim(std::uint32_t generation, int worker, std::size_t block, bool steal, std::size_t& begin, std::size_t& end);

@@ -43,7 +43,7 @@ struct CommonOptions {
 // prior and the likelihood of a particle in one pass over the worker pool, so the time is summed per
 // thread and divided by the pool's thread count: seconds - likelihood_seconds is everything else
 // (sampling, hard prior, velocity updates, copies, pool start-up, barriers and load imbalance). The PSO
-// variants time a block of particles per phase (see score_block): their kinematics count for the poses
+// variants time a block of particles per phase (see hard_prior_block): their kinematics count for the poses
 // that pass the hard prior, at the block's mean time per pose.
 struct Estimate {
   int frame = 0;
@@ -87,12 +87,13 @@ class Tracker {
   // The hard prior of q and, when it holds, its log-likelihood on the kinematics the prior computed
   // (forward kinematics once). Adds the likelihood's part of the time to likelihood_seconds.
   bool valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const;
-  // The same for up to kScoreBlock poses at once (q[k]: pose k's 31 values; valid[k] and loglik[k] out),
-  // timed per phase (limits, kinematics, self-intersection, likelihood) rather than per pose: a clock read
-  // costs as much as a tenth of the hard prior. The kinematics phase's time counts as likelihood work in
-  // proportion to the poses that pass the hard prior.
+  // The hard prior of up to kScoreBlock poses at once (q[k]: pose k's 31 values): valid[k] says whether
+  // pose k is within the limits and does not intersect itself; then ws[slot[k]] holds its kinematics,
+  // for the likelihood (slots 0, 1, ... in order, one per pose within the limits). Returns the
+  // kinematics' time in proportion to the valid poses (likelihood work: their likelihood reuses them),
+  // timed for the block, as a clock read costs a tenth of the hard prior.
   static constexpr int kScoreBlock = 16;
-  void score_block(const double* const* q, int count, char* valid, double* loglik, double& likelihood_seconds) const;
+  double hard_prior_block(const double* const* q, int count, char* valid, Workspace* ws, int* slot) const;
   // Per-thread likelihood seconds of one pass over the pool (indexed by the pool's worker number).
   std::vector<double> pass_clock() const;
   // Adds a pass's likelihood time (summed over threads, divided by the thread count) and counts.

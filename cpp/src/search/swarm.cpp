@@ -51,6 +51,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest(n, kDof);
   Eigen::VectorXd fp(n), f(n);
   std::vector<char> valid(n);
+  std::vector<int> slot(n);  // a valid particle's kinematics are posed_[slot[i]]
   // Per thread: its counts (a cache line of their own: they change during the moves, while the others
   // read the global best's pose) and, after each iteration, the best personal best of its share
   // [w n / T, (w + 1) n / T) (the first, as maxCoeff's), which the global best is chosen from.
@@ -65,6 +66,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   int iterations = 0;
   ahead_.resize(static_cast<std::size_t>(2 * n * kVelocityRandoms));
   drawn_for_.assign(static_cast<std::size_t>(2 * n), -1);
+  posed_.resize(static_cast<std::size_t>(n));
   // One team for the frame: each iteration the threads move and score particles (their own share's
   // first, then what is left of the others'), meet, each replaces the invalid particles of its own
   // share and finds its share's best, and meet again. Two spin barriers an iteration instead of a batch
@@ -82,17 +84,26 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     auto improve = [&](int i, int it) {
       if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
     };
-    claims_.open(w, 0, static_cast<std::size_t>(n));
-    team.sync();
+    // The likelihood of the valid particles of [b, e), on the kinematics their hard prior left in posed_.
+    auto score = [&](int b, int e, int it) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = b; i < e; ++i)
+        if (valid[i]) f[i] = likelihood_->evaluate_posed(posed_[static_cast<std::size_t>(slot[i])]);
+      mine.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (int i = b; i < e; ++i)
+        if (valid[i]) improve(i, it);
+    };
     for (int it = 0; it < M; ++it) {
-      // Each particle moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift, P_0); then the velocity rule,
-      // clamped), is checked against the hard prior and, when valid, scored; a valid particle stays as
-      // it is, so its personal best follows at once.
-      std::size_t begin, end;
-      while (claims_.claim(static_cast<std::uint32_t>(it), w, kScoreBlock, true, begin, end)) {
-        const int b = static_cast<int>(begin), count = static_cast<int>(end - begin);
+      // This thread's share moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift, P_0); then the velocity rule,
+      // clamped), is checked against the hard prior in blocks as wide as its vector lanes and, where
+      // valid, scored (a valid particle stays as it is, so its personal best follows at once). The last
+      // block is scored only after its hard prior, through the claims: this thread from the front, the
+      // others from the back once done with theirs, so that the threads end together.
+      const int tail = std::max(lo, hi - kScoreBlock);
+      for (int b = lo; b < hi;) {
+        const int e = b < tail ? std::min(tail, b + kScoreBlock) : hi;
         const double* moved[kScoreBlock];
-        for (int i = b; i < b + count; ++i) {
+        for (int i = b; i < e; ++i) {
           double* xi = x.row(i).data();
           if (it == 0) {
             double noise[4 * kNoiseBlocks];
@@ -108,10 +119,16 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
           }
           moved[i - b] = xi;
         }
-        score_block(moved, count, valid.data() + b, f.data() + b, mine.likelihood_seconds);
-        for (int i = b; i < b + count; ++i)
-          if (valid[i]) improve(i, it);
+        mine.likelihood_seconds += hard_prior_block(moved, e - b, valid.data() + b, &posed_[static_cast<std::size_t>(b)],
+                                                    &slot[static_cast<std::size_t>(b)]);
+        for (int i = b; i < e; ++i) slot[i] += b;
+        if (e <= tail) score(b, e, it);
+        b = e;
       }
+      claims_.open(w, static_cast<std::uint32_t>(it), static_cast<std::size_t>(n), static_cast<std::size_t>(tail));
+      std::size_t begin, end;
+      while (claims_.claim(static_cast<std::uint32_t>(it), w, kScoreBlock, true, begin, end))
+        score(static_cast<int>(begin), static_cast<int>(end), it);
       // While the others finish, draw the next iteration's random numbers of this share's first
       // particles (the ones this thread will move first).
       int ahead = lo;
@@ -125,7 +142,6 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
       });
       // What all particles share in the next iteration's velocity rule (read only in the moves above).
       if (w == 0 && it + 1 < M) prepare_velocity(it);
-      claims_.open(w, static_cast<std::uint32_t>(it + 1), static_cast<std::size_t>(n));
       // Invalid particles become copies of randomly chosen valid ones (with their likelihood: the same
       // pose on the same frame, bit for bit); with none valid, their personal best (at it = 0 last
       // frame's, scored now). Valid rows do not change here, so any thread may read them.

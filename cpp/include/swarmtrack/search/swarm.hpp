@@ -54,6 +54,7 @@ class SwarmTracker : public Tracker {
   // are drawn).
   std::vector<double> ahead_;
   std::vector<int> drawn_for_;
+  std::vector<Workspace> posed_;  // each particle's kinematics, from its hard prior to its likelihood
 };
 
 }  // namespace swarmtrack
