@@ -105,8 +105,8 @@ bool Shares::claim(std::uint32_t generation, int worker, std::size_t block, bool
       const std::size_t front = front_of(s), back = back_of(s);
       if (front >= back) break;
       // The owner takes whole blocks while two are left, then (with others to share the end) halves the
-      // rest, down to two items, as one is hardly cheaper, so that the threads finish together; a thief
-      // takes half of what is left, at most a block.
+      // rest, down to one item, so that the threads finish together; a thief takes half of what is
+      // left, at most a block.
       const std::size_t left = back - front, half = (left + 1) / 2;
       const std::size_t len = !own ? std::min(block, half)
                               : T == 1 || left >= 2 * block ? std::min(block, left)

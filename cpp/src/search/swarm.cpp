@@ -129,17 +129,18 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
       std::size_t begin, end;
       while (claims_.claim(static_cast<std::uint32_t>(it), w, kScoreBlock, true, begin, end))
         score(static_cast<int>(begin), static_cast<int>(end), it);
-      // While the others finish, draw the next iteration's random numbers of this share's first
-      // particles (the ones this thread will move first).
+      // While the others finish (at both barriers), draw the next iteration's random numbers of this
+      // share's first particles (the ones this thread will move first).
       int ahead = lo;
-      team.sync([&] {
+      auto draw_ahead = [&] {
         if (it + 1 >= M || ahead >= hi) return false;
         const std::size_t k = static_cast<std::size_t>(((it + 1) % 2) * n + ahead);
         draw_velocity_randoms(it, ahead, &ahead_[k * kVelocityRandoms]);
         drawn_for_[k] = it + 1;
         ++ahead;
         return true;
-      });
+      };
+      team.sync(draw_ahead);
       // What all particles share in the next iteration's velocity rule (read only in the moves above).
       if (w == 0 && it + 1 < M) prepare_velocity(it);
       // Invalid particles become copies of randomly chosen valid ones (with their likelihood: the same
@@ -174,7 +175,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
       for (int i = lo; i < hi; ++i)
         if (mine.index < 0 || fp[i] > mine.value) mine.index = i, mine.value = fp[i];
       if (mine.index >= 0) std::copy_n(pbest.row(mine.index).data(), kDof, mine.pose);
-      team.sync();
+      team.sync(draw_ahead);
       // The global best: the first share's on a tie, so the first particle's, as maxCoeff.
       const ShareResult* top = nullptr;
       for (const ShareResult& r : result)
