@@ -30,6 +30,11 @@ using namespace swarmtrack;
 
 namespace {
 
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
 double median_seconds(int repeats, const std::function<void()>& fn) {
   fn();  // warm up caches and the pool
   std::vector<double> t;
@@ -38,8 +43,7 @@ double median_seconds(int repeats, const std::function<void()>& fn) {
     fn();
     t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
+  return median(std::move(t));
 }
 
 RowMatrixXd random_valid_poses(const BodyModel& model, int n, unsigned seed) {
@@ -197,8 +201,7 @@ int main(int argc, char** argv) {
       start.row(0) = scene.pose.transpose();
       t->initialise(start);
       const std::vector<const std::uint8_t*> no_masks(4, nullptr);
-      std::vector<double> frame_s;
-      double search_s = 0, total_s = 0;
+      std::vector<double> frame_s, outside;
       const std::shared_ptr<Observation> recycled[2] = {std::make_shared<Observation>(), std::make_shared<Observation>()};
       for (int f = 0; f < frames; ++f) {
         const auto t0 = std::chrono::steady_clock::now();
@@ -208,12 +211,12 @@ int main(int argc, char** argv) {
         const Estimate e = t->step(o);
         const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         frame_s.push_back(dt);
-        search_s += e.seconds - e.likelihood_seconds;
-        total_s += dt;
+        outside.push_back((e.seconds - e.likelihood_seconds) / dt);
       }
-      std::nth_element(frame_s.begin(), frame_s.begin() + frame_s.size() / 2, frame_s.end());
-      fps[th] = 1.0 / frame_s[frame_s.size() / 2];
-      overhead[th] = search_s / total_s;
+      // Medians over the frames, as for the other figures: a thread descheduled in one frame of a
+      // short run would move a ratio of totals by a point or more.
+      fps[th] = 1.0 / median(frame_s);
+      overhead[th] = median(outside);
     }
     std::printf("%s\n    \"%s\": {\"fps_threads_1\": %.1f, \"fps_threads_2\": %.1f, \"search_overhead_threads_1\": %.3f, "
                 "\"search_overhead_threads_2\": %.3f}", k ? "," : "", names[k], fps[0], fps[1], overhead[0], overhead[1]);

@@ -96,7 +96,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
             lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
             tracker = st.make_tracker(name, lik, prior, seed=seed)
             tracker.initialise(scene.pose)
-            per_frame, search, total, iterations = [], 0.0, 0.0, []
+            per_frame, outside, iterations = [], [], []
             recycled = [st.Observation(), st.Observation()]  # alternate: the tracker holds the last one
             for f in range(frames):
                 t = time.perf_counter()
@@ -104,11 +104,12 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
                 est = tracker.step(fx.extract(scene.images, out=recycled[f % 2]))
                 dt = time.perf_counter() - t
                 per_frame.append(dt)
-                total += dt
-                search += est.seconds - est.likelihood_seconds
+                outside.append((est.seconds - est.likelihood_seconds) / dt)
                 iterations.append(est.iterations)
+            # Medians over the frames, as for the other figures: a thread descheduled in one frame of
+            # a short run would move a ratio of totals by a point or more.
             row[f"fps_threads_{threads}"] = 1.0 / float(np.median(per_frame))
-            row[f"search_overhead_threads_{threads}"] = search / total
+            row[f"search_overhead_threads_{threads}"] = float(np.median(outside))
         row["iterations_mean"] = float(np.mean(iterations))
         trackers[name] = row
     result["trackers"] = trackers

@@ -35,7 +35,8 @@ def run(args):
           f"{lik['us_per_evaluation_per_core']:.1f} us per evaluation, {lik['samples_per_evaluation']:.0f} samples")
     for name, t in r["trackers"].items():
         print(f"{name:7s} {t['fps_threads_1']:6.1f} fps on 1 thread, {t['fps_threads_2']:6.1f} on 2; search overhead "
-              f"{100 * t['search_overhead_threads_2']:.1f}% of the frame")
+              f"{100 * t['search_overhead_threads_1']:.1f}% / {100 * t['search_overhead_threads_2']:.1f}% of a frame "
+              f"(medians over frames)")
     if args.json:
         write_atomically(args.json, json.dumps(r, indent=1) + "\n")
         print(f"wrote {args.json}")
