@@ -67,10 +67,10 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
   ahead_.resize(static_cast<std::size_t>(2 * n * kVelocityRandoms));
   drawn_for_.assign(static_cast<std::size_t>(2 * n), -1);
   posed_.resize(static_cast<std::size_t>(n));
-  // One team for the frame: each iteration the threads move and score particles (their own share's
-  // first, then what is left of the others'), meet, each replaces the invalid particles of its own
-  // share and finds its share's best, and meet again. Two spin barriers an iteration instead of a batch
-  // over the pool and a serial step on the calling thread.
+  // One team for the frame: each iteration every thread moves, checks and scores its own share (then
+  // scores what is left of the others' last blocks), they meet, each replaces the invalid particles of
+  // its own share and finds its share's best, and they meet again. Two spin barriers an iteration
+  // instead of a batch over the pool and a serial step on the calling thread.
   pool.run_team([&](ThreadPool::Team& team, int w) {
     const int lo = w * n / T, hi = (w + 1) * n / T;
     ShareResult& mine = result[static_cast<std::size_t>(w)];

@@ -48,7 +48,7 @@ class SwarmTracker : public Tracker {
   RowMatrixXd pbest_;
 
  private:
-  Shares claims_;  // the particles of an iteration, a share per thread of the pool
+  Shares claims_;  // the last block of each thread's share of an iteration, open to every thread for scoring
   // Velocity random numbers drawn ahead: ahead_[(k n + i) kVelocityRandoms ...] holds particle i's for
   // iteration drawn_for_[k n + i], k = its parity (two, as one iteration's are read while the next's
   // are drawn).
