@@ -43,8 +43,8 @@ struct CommonOptions {
 // prior and the likelihood of a particle in one pass over the worker pool, so the time is summed per
 // thread and divided by the pool's thread count: seconds - likelihood_seconds is everything else
 // (sampling, hard prior, velocity updates, copies, pool start-up, barriers and load imbalance). The PSO
-// variants time a block of particles per phase (see hard_prior_block): their kinematics count for the poses
-// that pass the hard prior, at the block's mean time per pose.
+// variants time their hard prior per block of particles (see hard_prior_block) and their likelihood per
+// scored block: a block's kinematics count for the poses that pass the hard prior, at its mean per pose.
 struct Estimate {
   int frame = 0;
   RowMatrixXd particles;                  // (N, 31): particles (PF, APF) or personal bests (PSO variants)
