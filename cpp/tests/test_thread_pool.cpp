@@ -117,6 +117,26 @@ TEST(Shares, ThievesTakeAnIdleThreadsShareFromTheBackAndOtherRoundsNothing) {
   EXPECT_FALSE(shares.claim(1, 2, 8, false, b, e));
 }
 
+TEST(Shares, OpenedFromAnItemTheItemsBeforeItAreNeverHandedOut) {
+  // Each thread keeps the front of its share (the search scores those itself) and opens the rest: the
+  // claims hand out exactly the opened items, once each, also when `from` lies outside the share.
+  for (std::size_t from : {0u, 9u, 30u, 45u, 200u}) {
+    Shares shares(2);
+    const std::size_t n = 60;
+    shares.open(0, 3, n, from);                  // share [0, 30)
+    shares.open(1, 3, n, from < 30 ? 30 + from : from);  // share [30, 60)
+    std::vector<int> hits(n, 0);
+    std::size_t b, e;
+    for (int w : {1, 0, 1})
+      while (shares.claim(3, w, 8, true, b, e))
+        for (std::size_t i = b; i < e; ++i) hits[i]++;
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool opened = i < 30 ? i >= from : i >= (from < 30 ? 30 + from : from);
+      EXPECT_EQ(hits[i], opened ? 1 : 0) << "from " << from << " item " << i;
+    }
+  }
+}
+
 TEST(ThreadPool, TeamRunsEveryThreadAtOnceAndSyncOrdersTheRounds) {
   for (int threads : {1, 2, 3}) {
     ThreadPool pool(threads);
