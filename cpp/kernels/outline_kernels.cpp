@@ -220,6 +220,31 @@ int grid_lines_packed(const Lanes& __restrict L, int last, GridCursor& at, const
   const int first = at.lane;
   int count = 0, l = at.lane, j0 = at.j;
   const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  // Up to 16 lanes from their first column, all fitting in room (the usual call: one camera): each
+  // column's lane and index come from the grids' running column counts, in registers.
+  bool scanned = false;
+  __m512i starts = _mm512_setzero_si512();  // per lane: its first column's position in the output
+  alignas(64) std::int32_t ends[16];        // and its last one's, plus one
+  if (at.j == 0 && last - first <= 16) {
+    const __mmask16 m = static_cast<__mmask16>((1u << (last - first)) - 1);
+    const __m512 zero = _mm512_setzero_ps();
+    const __mmask16 ok = _mm512_mask_cmp_ps_mask(m, _mm512_maskz_loadu_ps(m, L.ok + first), zero, _CMP_NEQ_UQ);
+    const __mmask16 use = _mm512_mask_cmp_ps_mask(ok, _mm512_maskz_loadu_ps(m, L.grid_inside + first), zero, _CMP_NEQ_UQ);
+    const __m512i nw = _mm512_maskz_cvttps_epi32(use, _mm512_maskz_loadu_ps(m, L.grid_nw + first));
+    const __m512i none = _mm512_setzero_si512();
+    __m512i end = nw;  // inclusive running sum: shifted up by 1, 2, 4 and 8 lanes and added
+    end = _mm512_add_epi32(end, _mm512_alignr_epi32(end, none, 15));
+    end = _mm512_add_epi32(end, _mm512_alignr_epi32(end, none, 14));
+    end = _mm512_add_epi32(end, _mm512_alignr_epi32(end, none, 12));
+    end = _mm512_add_epi32(end, _mm512_alignr_epi32(end, none, 8));
+    starts = _mm512_sub_epi32(end, nw);
+    _mm512_store_si512(ends, end);
+    scanned = ends[15] <= room;
+  }
+  if (scanned) {
+    count = ends[15], l = last, j0 = 0;
+    goto full;
+  }
   for (; l < last; ++l, j0 = 0) {
     if (L.ok[l] == 0 || L.grid_inside[l] == 0) continue;
     const int nw = static_cast<int>(L.grid_nw[l]);
@@ -259,9 +284,18 @@ full:
   };
   for (int c = 0; c < count; c += 16) {
     const __mmask16 m = static_cast<__mmask16>(count - c >= 16 ? 0xFFFF : (1u << (count - c)) - 1);
-    const __m512i idx = _mm512_load_si512(pair_lane + c);
+    __m512i idx, jj;
+    if (scanned) {
+      const __m512i column = _mm512_add_epi32(iota, _mm512_set1_epi32(c));
+      idx = _mm512_setzero_si512();
+      for (int k = 0; k < last - first; ++k)  // the column's lane: how many grids end at or before it
+        idx = _mm512_mask_sub_epi32(idx, _mm512_cmple_epi32_mask(_mm512_set1_epi32(ends[k]), column), idx, _mm512_set1_epi32(-1));
+      jj = _mm512_sub_epi32(column, _mm512_permutexvar_epi32(idx, starts));
+    } else {
+      idx = _mm512_load_si512(pair_lane + c), jj = _mm512_load_si512(pair_j + c);
+    }
     auto pick = [&](const Pair& p) { return _mm512_permutex2var_ps(p.lo, idx, p.hi); };
-    const __m512 j = _mm512_cvtepi32_ps(_mm512_load_si512(pair_j + c));
+    const __m512 j = _mm512_cvtepi32_ps(jj);
     const __m512 s = _mm512_mul_ps(_mm512_add_ps(j, half), pick(inv_nw));
     const __m512 A0u = pick(a0u), A0v = pick(a0v), B0u = pick(b0u), B0v = pick(b0v);
     const __m512 bu = _mm512_add_ps(A0u, _mm512_mul_ps(s, _mm512_sub_ps(pick(a1u), A0u)));
@@ -280,6 +314,62 @@ full:
 }
 #endif
 }  // namespace
+
+// The lines' fixed-point values are integral floats, converted to int32: inside the image (sides below 2^15)
+// they fit.
+CameraListing list_camera(const Lanes& __restrict L, int base, bool edges, const LineSlots& out) {
+  CameraListing c;
+#ifdef __AVX512F__  // one vector for the camera's 10 lanes; each field's listed lanes compressed, stored whole
+  constexpr __mmask16 kCamera = (1u << kLimbLanes) - 1;
+  const __m512 zero = _mm512_setzero_ps();
+  auto load = [&](const float* p) { return _mm512_maskz_loadu_ps(kCamera, p + base); };
+  const __mmask16 ok = _mm512_mask_cmp_ps_mask(kCamera, load(L.ok), zero, _CMP_NEQ_UQ);
+  c.unusable = kCamera & ~ok;
+  if (edges)
+    for (int side = 0; side < 2; ++side) {
+      const __m512i n = _mm512_cvttps_epi32(load(L.edge_n[side]));
+      c.edge_samples += _mm512_mask_reduce_add_epi32(ok, n);
+      const __mmask16 in = _mm512_mask_cmp_ps_mask(ok, load(L.edge_inside[side]), zero, _CMP_NEQ_UQ);
+      c.edge_outside[side] = ok & ~in;
+      auto put = [&](std::int32_t* to, __m512i x) { _mm512_storeu_si512(to + c.edge_lines, _mm512_maskz_compress_epi32(in, x)); };
+      put(out.u0, _mm512_cvttps_epi32(load(L.edge_u0[side]))), put(out.v0, _mm512_cvttps_epi32(load(L.edge_v0[side])));
+      put(out.du, _mm512_cvttps_epi32(load(L.edge_du[side]))), put(out.dv, _mm512_cvttps_epi32(load(L.edge_dv[side])));
+      put(out.n, n);
+      c.edge_lines += __builtin_popcount(in);
+    }
+  const __m512i grid = _mm512_mullo_epi32(_mm512_cvttps_epi32(load(L.grid_na)), _mm512_cvttps_epi32(load(L.grid_nw)));
+  c.sil_samples = _mm512_mask_reduce_add_epi32(ok, grid);
+  c.grid_inside = _mm512_mask_cmp_ps_mask(ok, load(L.grid_inside), zero, _CMP_NEQ_UQ);
+  c.grid_outside = ok & ~c.grid_inside;
+#else
+  for (int side = 0; edges && side < 2; ++side)
+    for (int l = 0; l < kLimbLanes; ++l) {
+      const int j = base + l;
+      if (L.ok[j] == 0) continue;
+      const auto n = static_cast<std::int32_t>(L.edge_n[side][j]);
+      c.edge_samples += n;
+      if (L.edge_inside[side][j] == 0) {
+        c.edge_outside[side] |= 1u << l;
+        continue;
+      }
+      out.u0[c.edge_lines] = static_cast<std::int32_t>(L.edge_u0[side][j]);
+      out.v0[c.edge_lines] = static_cast<std::int32_t>(L.edge_v0[side][j]);
+      out.du[c.edge_lines] = static_cast<std::int32_t>(L.edge_du[side][j]);
+      out.dv[c.edge_lines] = static_cast<std::int32_t>(L.edge_dv[side][j]);
+      out.n[c.edge_lines++] = n;
+    }
+  for (int l = 0; l < kLimbLanes; ++l) {
+    const int j = base + l;
+    if (L.ok[j] == 0) {
+      c.unusable |= 1u << l;
+      continue;
+    }
+    c.sil_samples += static_cast<int>(L.grid_na[j]) * static_cast<int>(L.grid_nw[j]);
+    (L.grid_inside[j] != 0 ? c.grid_inside : c.grid_outside) |= 1u << l;
+  }
+#endif
+  return c;
+}
 
 int grid_lines(const Lanes& L, int last, GridCursor& at, const LineSlots& out, int room) {
 #ifdef __AVX512F__

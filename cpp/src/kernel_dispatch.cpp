@@ -10,12 +10,13 @@ struct Variant {
   void (*outline)(const outline::Params&, const outline::Frames&, outline::Lanes&);
   void (*columns)(const outline::Lanes&, const outline::Columns&);
   int (*grid_lines)(const outline::Lanes&, int, outline::GridCursor&, const LineSlots&, int);
+  outline::CameraListing (*list_camera)(const outline::Lanes&, int, bool, const LineSlots&);
   bool (*cos_sin)(const double*, double*, double*);
   const char* name;
 };
 
 #define SWARMTRACK_VARIANT(isa, name) \
-  Variant { outline::isa::outline, outline::isa::columns, outline::isa::grid_lines, angles::isa::cos_sin, name }
+  Variant { outline::isa::outline, outline::isa::columns, outline::isa::grid_lines, outline::isa::list_camera, angles::isa::cos_sin, name }
 
 Variant choose() {
 #ifdef SWARMTRACK_KERNELS_PER_LEVEL
@@ -41,6 +42,9 @@ void outline(const Params& p, const Frames& f, Lanes& lanes) { chosen().outline(
 void columns(const Lanes& lanes, const Columns& c) { chosen().columns(lanes, c); }
 int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room) {
   return chosen().grid_lines(lanes, last, at, out, room);
+}
+CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSlots& out) {
+  return chosen().list_camera(lanes, base, edges, out);
 }
 const char* kernel_level() { return chosen().name; }
 }  // namespace outline

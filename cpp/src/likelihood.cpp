@@ -137,65 +137,58 @@ CameraTerms camera_terms(const CameraSums& s, bool use_edges, bool use_silhouett
           use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (kMissScale * s.sil_n) : 0.0};
 }
 
-// The camera's sums when every sample counts and none is recorded (the search's case): lines inside the
-// image are listed for the vector pass without looking at their samples, grid columns come from the
-// grid kernel a camera at a time; lines that leave the image take the checked per-sample path. The
-// camera's limbs are lanes base to base + kLimbs - 1.
+// The camera's sums when every sample counts and none is recorded (the search's case): the kernel lists
+// the edge lines inside the image for the vector pass without looking at their samples, grid columns
+// come from the grid kernel a camera at a time; lines that leave the image take the checked per-sample
+// path. The camera's limbs are lanes base to base + kLimbs - 1.
 CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& maps, bool use_edges,
                        bool use_silhouettes) {
   const int W = maps.width, H = maps.height;
   CameraSums s;
   SampleSums edge_batch(maps.edge.data(), W), sil_batch(maps.silhouette.data(), W);
-  bool any_grid_inside = false;
-  for (int l = base; l < base + kLimbs; ++l) {
-    if (L.ok[l] == 0.0) {  // behind the camera or outside the lens model: counts as outside
-      s.edge_sum += 2 * kMissOutside, s.edge_n += 2, s.sil_sum += kMissOutside, s.sil_n += 1;
-      continue;
+  // A fresh batch has room for the kernel's whole vectors.
+  const outline::CameraListing c = outline::list_camera(L, base, use_edges, edge_batch.free_slots());
+  edge_batch.commit(c.edge_lines);
+  // Limbs behind the camera or outside the lens model count as outside: two edge samples, one silhouette.
+  const int unusable = __builtin_popcount(c.unusable);
+  s.edge_sum = 2 * kMissOutside * unusable, s.edge_n = 2 * unusable + c.edge_samples;
+  s.sil_sum = kMissOutside * unusable, s.sil_n = unusable;
+  for (int side = 0; side < 2; ++side)
+    for (std::uint32_t m = c.edge_outside[side]; m; m &= m - 1) {  // lines that leave the image
+      const int l = base + __builtin_ctz(m);
+      const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
+                        static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
+      s.edge_sum += sum_line_checked(maps.edge.data(), W, H, f, static_cast<int>(L.edge_n[side][l]));
     }
-    if (use_edges)
-      for (int side = 0; side < 2; ++side) {
-        const int n = static_cast<int>(L.edge_n[side][l]);
-        s.edge_n += n;
-        if (L.edge_inside[side][l] != 0.0) {  // inside the image (widths below 2^15): 32-bit positions suffice
-          edge_batch.add_line(static_cast<std::int32_t>(L.edge_u0[side][l]), static_cast<std::int32_t>(L.edge_v0[side][l]),
-                              static_cast<std::int32_t>(L.edge_du[side][l]), static_cast<std::int32_t>(L.edge_dv[side][l]), n);
-        } else {
-          const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
-                            static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
-          s.edge_sum += sum_line_checked(maps.edge.data(), W, H, f, n);
-        }
-      }
-    if (use_silhouettes) {
-      const int nw = static_cast<int>(L.grid_nw[l]), na = static_cast<int>(L.grid_na[l]);
-      s.sil_n += static_cast<long>(nw) * na;
-      if (L.grid_inside[l] != 0.0) {
-        any_grid_inside = true;
-        continue;
-      }
-      // A grid crossing the image border (rare): its columns one chunk at a time, checked per sample.
-      constexpr int kChunk = 64;
-      std::int32_t limb[kChunk], column[kChunk];
-      float fixed[4][kChunk];
-      for (int j0 = 0; j0 < nw; j0 += kChunk) {
-        const int count = std::min(kChunk, nw - j0);
-        for (int k = 0; k < count; ++k) limb[k] = l, column[k] = j0 + k;
-        outline::columns(L, {count, limb, column, fixed[0], fixed[1], fixed[2], fixed[3]});
-        for (int k = 0; k < count; ++k) {
-          const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
-                            static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
-          s.sil_sum += sum_line_checked(maps.silhouette.data(), W, H, f, na);
-        }
+  s.edge_sum += edge_batch.total();
+  if (!use_silhouettes) return s;
+  s.sil_n += c.sil_samples;
+  for (std::uint32_t m = c.grid_outside; m; m &= m - 1) {
+    // A grid crossing the image border (rare): its columns one chunk at a time, checked per sample.
+    const int l = base + __builtin_ctz(m);
+    const int nw = static_cast<int>(L.grid_nw[l]), na = static_cast<int>(L.grid_na[l]);
+    constexpr int kChunk = 64;
+    std::int32_t limb[kChunk], column[kChunk];
+    float fixed[4][kChunk];
+    for (int j0 = 0; j0 < nw; j0 += kChunk) {
+      const int count = std::min(kChunk, nw - j0);
+      for (int k = 0; k < count; ++k) limb[k] = l, column[k] = j0 + k;
+      outline::columns(L, {count, limb, column, fixed[0], fixed[1], fixed[2], fixed[3]});
+      for (int k = 0; k < count; ++k) {
+        const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
+                          static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
+        s.sil_sum += sum_line_checked(maps.silhouette.data(), W, H, f, na);
       }
     }
   }
-  if (any_grid_inside) {
+  if (c.grid_inside) {
     outline::GridCursor at{base, 0};
     while (at.lane < base + kLimbs) {
       if (sil_batch.room() < 8) sil_batch.flush();
       sil_batch.commit(outline::grid_lines(L, base + kLimbs, at, sil_batch.free_slots(), sil_batch.room()));
     }
   }
-  s.edge_sum += edge_batch.total(), s.sil_sum += sil_batch.total();
+  s.sil_sum += sil_batch.total();
   return s;
 }
 

@@ -134,6 +134,70 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
   }
   EXPECT_GT(lines, 1000);
 }
+// list_camera lists, on every level, the edge lines of the camera's usable lanes that lie inside the image
+// (side 0's, then side 1's) and counts and flags every lane as the per-lane rules say.
+TEST(Kernels, CameraListingFollowsTheLanesOnEveryLevel) {
+  std::mt19937_64 rng(8);
+  using ListFn = outline::CameraListing (*)(const outline::Lanes&, int, bool, const LineSlots&);
+  std::vector<ListFn> levels = {outline::isa_v2::list_camera};
+  if (cpu_x86_level() >= 3) levels.push_back(outline::isa_v3::list_camera);
+  if (cpu_x86_level() >= 4) levels.push_back(outline::isa_v4::list_camera);
+  int listed = 0, outside = 0, unusable = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    outline::Params p;
+    outline::Frames F;
+    random_scene(rng, p, F);
+    outline::Lanes L{};
+    outline::isa_v2::outline(p, F, L);
+    const int base = 10 * (trial % 4);
+    const bool edges = trial % 5 != 0;
+    outline::CameraListing want;
+    std::vector<std::int32_t> lines[5];
+    for (int side = 0; edges && side < 2; ++side)
+      for (int l = 0; l < 10; ++l) {
+        const int j = base + l;
+        if (L.ok[j] == 0) continue;
+        want.edge_samples += static_cast<int>(L.edge_n[side][j]);
+        if (L.edge_inside[side][j] == 0) {
+          want.edge_outside[side] |= 1u << l;
+          continue;
+        }
+        const float* field[5] = {L.edge_u0[side], L.edge_v0[side], L.edge_du[side], L.edge_dv[side], L.edge_n[side]};
+        for (int q = 0; q < 5; ++q) lines[q].push_back(static_cast<std::int32_t>(field[q][j]));
+      }
+    for (int l = 0; l < 10; ++l) {
+      const int j = base + l;
+      if (L.ok[j] == 0) {
+        want.unusable |= 1u << l;
+        continue;
+      }
+      want.sil_samples += static_cast<int>(L.grid_na[j] * L.grid_nw[j]);
+      (L.grid_inside[j] != 0 ? want.grid_inside : want.grid_outside) |= 1u << l;
+    }
+    listed += static_cast<int>(lines[0].size());
+    outside += __builtin_popcount(want.edge_outside[0] | want.edge_outside[1]);
+    unusable += __builtin_popcount(want.unusable);
+    for (ListFn fn : levels) {
+      std::int32_t buf[5][36];
+      const outline::CameraListing got = fn(L, base, edges, {buf[0], buf[1], buf[2], buf[3], buf[4]});
+      ASSERT_EQ(static_cast<int>(lines[0].size()), got.edge_lines) << "trial " << trial;
+      for (int q = 0; q < 5; ++q)
+        ASSERT_EQ(lines[q], std::vector<std::int32_t>(buf[q], buf[q] + got.edge_lines)) << "trial " << trial << " field " << q;
+      EXPECT_EQ(want.edge_samples, got.edge_samples) << "trial " << trial;
+      EXPECT_EQ(want.sil_samples, got.sil_samples) << "trial " << trial;
+      EXPECT_EQ(want.unusable, got.unusable) << "trial " << trial;
+      EXPECT_EQ(want.edge_outside[0], got.edge_outside[0]) << "trial " << trial;
+      EXPECT_EQ(want.edge_outside[1], got.edge_outside[1]) << "trial " << trial;
+      EXPECT_EQ(want.grid_inside, got.grid_inside) << "trial " << trial;
+      EXPECT_EQ(want.grid_outside, got.grid_outside) << "trial " << trial;
+    }
+  }
+  // The scenes cover all three kinds of lane.
+  EXPECT_GT(listed, 1000);
+  EXPECT_GT(outside, 100);
+  EXPECT_GT(unusable, 100);
+}
+
 TEST(Kernels, AngleVariantsAreBitIdentical) {
   if (cpu_x86_level() < 3) GTEST_SKIP() << "only one kernel variant runs on this CPU";
   std::mt19937_64 rng(7);

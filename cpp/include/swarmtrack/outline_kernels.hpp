@@ -69,11 +69,22 @@ struct GridCursor {
   int lane = 0, j = 0;
 };
 
+// What list_camera found in one camera's lanes base .. base + kLimbLanes - 1; bit l of a mask is lane base + l.
+struct CameraListing {
+  int edge_lines = 0;     // edge lines written (usable lanes, both ends inside the image)
+  int edge_samples = 0;   // samples on both edge lines of every usable lane, inside or not
+  int sil_samples = 0;    // grid samples (na * nw) of every usable lane
+  std::uint32_t unusable = 0;          // not ok
+  std::uint32_t edge_outside[2] = {};  // usable, the side's line leaves the image
+  std::uint32_t grid_inside = 0, grid_outside = 0;  // usable, the grid lies inside / crosses the border
+};
+
 #define SWARMTRACK_OUTLINE_KERNELS(isa)                                                      \
   namespace isa {                                                                            \
   void outline(const Params& p, const Frames& frames, Lanes& lanes);                         \
   void columns(const Lanes& lanes, const Columns& columns);                                  \
   int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room); \
+  CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSlots& out); \
   }
 SWARMTRACK_OUTLINE_KERNELS(isa_v2)
 SWARMTRACK_OUTLINE_KERNELS(isa_v3)
@@ -90,6 +101,9 @@ void columns(const Lanes& lanes, const Columns& columns);
 // columns of one lane); at moves past them. Returns how many were written. One call per camera and map
 // pass instead of a call per column: most grids have only 2-4 columns.
 int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room);
+// One camera's edge lines that lie inside the image, at out (room for 2 * kLimbLanes + 16 entries: the
+// vector variant writes whole vectors), side 0's then side 1's (none when edges is false), and its counts.
+CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSlots& out);
 // Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
 const char* kernel_level();
 
