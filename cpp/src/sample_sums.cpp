@@ -21,25 +21,36 @@ std::uint64_t sum_scalar(const std::uint8_t* map, int width, const std::int32_t*
 }
 
 #if SWARMTRACK_X86_DISPATCH
-// 16 lanes, each on its own line: per iteration every lane with samples left gathers one pixel and steps
-// on; lanes whose line has ended load the next lines of the list. Gathers read the aligned 32-bit word
-// holding each byte, so no load reaches past the map's last aligned word (allocations are at least
-// 4-byte granular), then shift the byte out.
+// (255 - v)^2 at the pixels of 16.16 positions (u, v) in lanes m, 0 in the others. The pixel index row *
+// width + column comes from one 16-bit multiply-add: the row is V's upper half (V >> 16 in place), the
+// column U >> 16 in the lower half, and both, like the width, are below 2^15 (w holds width << 16 | 1).
+// Gathers read the aligned 32-bit word holding each byte, so no load reaches past the map's last aligned
+// word (allocations are at least 4-byte granular), then shift the byte out.
+SWARMTRACK_AVX512 inline __m512i squared_miss(const std::uint8_t* map, __m512i w, __m512i u, __m512i v, __mmask16 m) {
+  const __m512i low = _mm512_set1_epi32(3), byte = _mm512_set1_epi32(0xFF);
+  const __m512i i = _mm512_madd_epi16(_mm512_mask_blend_epi16(0xAAAAAAAAu, _mm512_srli_epi32(u, 16), v), w);
+  const __m512i word = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, _mm512_andnot_si512(low, i), map, 1);
+  const __m512i value = _mm512_and_si512(_mm512_srlv_epi32(word, _mm512_slli_epi32(_mm512_and_si512(i, low), 3)), byte);
+  const __m512i miss = _mm512_maskz_sub_epi32(m, byte, value);
+  return _mm512_madd_epi16(miss, miss);  // miss < 2^15: madd is miss^2
+}
+
+// 16 lanes, each on its own line: per iteration every lane with samples left gathers its next two pixels
+// and steps on; lanes whose line has ended load the next lines of the list (an expanding load). Two
+// samples a lane per iteration halve the refills, whose masks and loads form the loop's longest chain.
 SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, const std::int32_t* u0,
                                            const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
                                            const std::int32_t* n, int count) {
-  // The pixel index row * width + column with one 16-bit multiply-add: the row is V's upper half (V >> 16
-  // in place), the column U >> 16 in the lower half, and both, like the width, are below 2^15.
-  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1), w = _mm512_set1_epi32(width << 16 | 1);
-  const __m512i low = _mm512_set1_epi32(3), byte = _mm512_set1_epi32(0xFF), full = _mm512_set1_epi32(255);
+  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1), two = _mm512_set1_epi32(2);
+  const __m512i w = _mm512_set1_epi32(width << 16 | 1);
   __m512i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
-  // Each lane adds at most 65025 per iteration: spilled to 64 bits every 2048 iterations, the 16 lanes
+  // Each lane adds at most 2 x 65025 per iteration: spilled to 64 bits every 1024 iterations, the 16 lanes
   // together stay below 2^32.
-  constexpr int kSpill = 2048;
+  constexpr int kSpill = 1024;
   std::uint64_t sum = 0;
   int next = 0, iterations = 0;
   for (;;) {
-    __mmask16 idle = _mm512_cmpeq_epi32_mask(left, zero);
+    __mmask16 idle = _mm512_cmple_epi32_mask(left, zero);  // left is -1 after an odd line's last sample
     if (idle && next < count) {
       const int free_lanes = __builtin_popcount(idle);
       const int take = free_lanes < count - next ? free_lanes : count - next;
@@ -52,13 +63,11 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, c
     }
     const __mmask16 active = static_cast<__mmask16>(~idle);
     if (!active) break;  // the list is done and every lane has finished
-    const __m512i i = _mm512_madd_epi16(_mm512_mask_blend_epi16(0xAAAAAAAAu, _mm512_srli_epi32(u, 16), v), w);
-    const __m512i word = _mm512_mask_i32gather_epi32(zero, active, _mm512_andnot_si512(low, i), map, 1);
-    const __m512i value = _mm512_and_si512(_mm512_srlv_epi32(word, _mm512_slli_epi32(_mm512_and_si512(i, low), 3)), byte);
-    const __m512i miss = _mm512_sub_epi32(full, value);
-    acc = _mm512_mask_add_epi32(acc, active, acc, _mm512_madd_epi16(miss, miss));  // miss < 2^15: madd is miss^2
-    u = _mm512_add_epi32(u, su), v = _mm512_add_epi32(v, sv);
-    left = _mm512_mask_sub_epi32(left, active, left, one);
+    const __mmask16 second = _mm512_mask_cmpgt_epi32_mask(active, left, one);
+    const __m512i u1 = _mm512_add_epi32(u, su), v1 = _mm512_add_epi32(v, sv);
+    acc = _mm512_add_epi32(acc, _mm512_add_epi32(squared_miss(map, w, u, v, active), squared_miss(map, w, u1, v1, second)));
+    u = _mm512_add_epi32(u1, su), v = _mm512_add_epi32(v1, sv);
+    left = _mm512_sub_epi32(left, two);
     if (++iterations == kSpill) {
       sum += static_cast<std::uint32_t>(_mm512_reduce_add_epi32(acc));
       acc = zero, iterations = 0;
