@@ -1,6 +1,7 @@
 // Compiled once per instruction-set level with -DSWARMTRACK_ISA=<namespace> (see CMakeLists.txt).
 // Loops over lanes without branches or calls (selects and sqrt only), so each one vectorises whole.
 #include <algorithm>
+#include <utility>
 #include <cmath>
 
 #ifdef __AVX512F__  // the x86-64-v4 build: grid_lines uses AVX-512 permutes
@@ -325,25 +326,43 @@ CameraListing list_camera(const Lanes& __restrict L, int base, bool edges, const
   auto load = [&](const float* p) { return _mm512_maskz_loadu_ps(kCamera, p + base); };
   const __mmask16 ok = _mm512_mask_cmp_ps_mask(kCamera, load(L.ok), zero, _CMP_NEQ_UQ);
   c.unusable = kCamera & ~ok;
-  if (edges)
+  if (edges) {
+    // Per limb its two lines, side 0 then side 1 (the order of the scalar loop): each field's two sides
+    // interleaved, lanes 0-7 in one vector, 8-9 in another, then compressed.
+    const __m512i lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+    const __m512i hi = _mm512_add_epi32(lo, _mm512_set1_epi32(8));
+    __mmask16 in[2];
+    __m512i n[2];
     for (int side = 0; side < 2; ++side) {
-      const __m512i n = _mm512_cvttps_epi32(load(L.edge_n[side]));
-      c.edge_samples += _mm512_mask_reduce_add_epi32(ok, n);
-      const __mmask16 in = _mm512_mask_cmp_ps_mask(ok, load(L.edge_inside[side]), zero, _CMP_NEQ_UQ);
-      c.edge_outside[side] = ok & ~in;
-      auto put = [&](std::int32_t* to, __m512i x) { _mm512_storeu_si512(to + c.edge_lines, _mm512_maskz_compress_epi32(in, x)); };
-      put(out.u0, _mm512_cvttps_epi32(load(L.edge_u0[side]))), put(out.v0, _mm512_cvttps_epi32(load(L.edge_v0[side])));
-      put(out.du, _mm512_cvttps_epi32(load(L.edge_du[side]))), put(out.dv, _mm512_cvttps_epi32(load(L.edge_dv[side])));
-      put(out.n, n);
-      c.edge_lines += __builtin_popcount(in);
+      n[side] = _mm512_cvttps_epi32(load(L.edge_n[side]));
+      c.edge_samples += _mm512_mask_reduce_add_epi32(ok, n[side]);
+      in[side] = _mm512_mask_cmp_ps_mask(ok, load(L.edge_inside[side]), zero, _CMP_NEQ_UQ);
+      c.edge_outside[side] = ok & ~in[side];
     }
+    const unsigned both = _pdep_u32(in[0], 0x55555555u) | _pdep_u32(in[1], 0xAAAAAAAAu);
+    const __mmask16 in_lo = static_cast<__mmask16>(both), in_hi = static_cast<__mmask16>(both >> 16);
+    const int n_lo = __builtin_popcount(in_lo);
+    auto put = [&](std::int32_t* to, __m512i side0, __m512i side1) {
+      _mm512_storeu_si512(to, _mm512_maskz_compress_epi32(in_lo, _mm512_permutex2var_epi32(side0, lo, side1)));
+      _mm512_storeu_si512(to + n_lo, _mm512_maskz_compress_epi32(in_hi, _mm512_permutex2var_epi32(side0, hi, side1)));
+    };
+    auto field = [&](const float* const* f) { return std::pair{_mm512_cvttps_epi32(load(f[0])), _mm512_cvttps_epi32(load(f[1]))}; };
+    const float* const u0[2] = {L.edge_u0[0], L.edge_u0[1]}, *const v0[2] = {L.edge_v0[0], L.edge_v0[1]};
+    const float* const du[2] = {L.edge_du[0], L.edge_du[1]}, *const dv[2] = {L.edge_dv[0], L.edge_dv[1]};
+    for (auto [to, f] : {std::pair{out.u0, u0}, {out.v0, v0}, {out.du, du}, {out.dv, dv}}) {
+      const auto [side0, side1] = field(f);
+      put(to, side0, side1);
+    }
+    put(out.n, n[0], n[1]);
+    c.edge_lines = n_lo + __builtin_popcount(in_hi);
+  }
   const __m512i grid = _mm512_mullo_epi32(_mm512_cvttps_epi32(load(L.grid_na)), _mm512_cvttps_epi32(load(L.grid_nw)));
   c.sil_samples = _mm512_mask_reduce_add_epi32(ok, grid);
   c.grid_inside = _mm512_mask_cmp_ps_mask(ok, load(L.grid_inside), zero, _CMP_NEQ_UQ);
   c.grid_outside = ok & ~c.grid_inside;
 #else
-  for (int side = 0; edges && side < 2; ++side)
-    for (int l = 0; l < kLimbLanes; ++l) {
+  for (int l = 0; edges && l < kLimbLanes; ++l)
+    for (int side = 0; side < 2; ++side) {
       const int j = base + l;
       if (L.ok[j] == 0) continue;
       const auto n = static_cast<std::int32_t>(L.edge_n[side][j]);

@@ -135,7 +135,7 @@ TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
   EXPECT_GT(lines, 1000);
 }
 // list_camera lists, on every level, the edge lines of the camera's usable lanes that lie inside the image
-// (side 0's, then side 1's) and counts and flags every lane as the per-lane rules say.
+// (limb by limb, side 0 then side 1) and counts and flags every lane as the per-lane rules say.
 TEST(Kernels, CameraListingFollowsTheLanesOnEveryLevel) {
   std::mt19937_64 rng(8);
   using ListFn = outline::CameraListing (*)(const outline::Lanes&, int, bool, const LineSlots&);
@@ -153,8 +153,8 @@ TEST(Kernels, CameraListingFollowsTheLanesOnEveryLevel) {
     const bool edges = trial % 5 != 0;
     outline::CameraListing want;
     std::vector<std::int32_t> lines[5];
-    for (int side = 0; edges && side < 2; ++side)
-      for (int l = 0; l < 10; ++l) {
+    for (int l = 0; edges && l < 10; ++l)
+      for (int side = 0; side < 2; ++side) {
         const int j = base + l;
         if (L.ok[j] == 0) continue;
         want.edge_samples += static_cast<int>(L.edge_n[side][j]);

@@ -102,7 +102,8 @@ void columns(const Lanes& lanes, const Columns& columns);
 // pass instead of a call per column: most grids have only 2-4 columns.
 int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room);
 // One camera's edge lines that lie inside the image, at out (room for 2 * kLimbLanes + 16 entries: the
-// vector variant writes whole vectors), side 0's then side 1's (none when edges is false), and its counts.
+// vector variant writes whole vectors), limb by limb, side 0 then side 1 (a limb's two lines run side by
+// side, so listed together they share cache lines; none when edges is false), and its counts.
 CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSlots& out);
 // Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
 const char* kernel_level();
