@@ -1,7 +1,6 @@
 // Compiled once per instruction-set level with -DSWARMTRACK_ISA=<namespace> (see CMakeLists.txt).
 // Loops over lanes without branches or calls (selects and sqrt only), so each one vectorises whole.
 #include <algorithm>
-#include <utility>
 #include <cmath>
 
 #ifdef __AVX512F__  // the x86-64-v4 build: grid_lines uses AVX-512 permutes
@@ -346,13 +345,10 @@ CameraListing list_camera(const Lanes& __restrict L, int base, bool edges, const
       _mm512_storeu_si512(to, _mm512_maskz_compress_epi32(in_lo, _mm512_permutex2var_epi32(side0, lo, side1)));
       _mm512_storeu_si512(to + n_lo, _mm512_maskz_compress_epi32(in_hi, _mm512_permutex2var_epi32(side0, hi, side1)));
     };
-    auto field = [&](const float* const* f) { return std::pair{_mm512_cvttps_epi32(load(f[0])), _mm512_cvttps_epi32(load(f[1]))}; };
-    const float* const u0[2] = {L.edge_u0[0], L.edge_u0[1]}, *const v0[2] = {L.edge_v0[0], L.edge_v0[1]};
-    const float* const du[2] = {L.edge_du[0], L.edge_du[1]}, *const dv[2] = {L.edge_dv[0], L.edge_dv[1]};
-    for (auto [to, f] : {std::pair{out.u0, u0}, {out.v0, v0}, {out.du, du}, {out.dv, dv}}) {
-      const auto [side0, side1] = field(f);
-      put(to, side0, side1);
-    }
+    auto put_field = [&](std::int32_t* to, const float (&f)[2][kLaneSlots]) {
+      put(to, _mm512_cvttps_epi32(load(f[0])), _mm512_cvttps_epi32(load(f[1])));
+    };
+    put_field(out.u0, L.edge_u0), put_field(out.v0, L.edge_v0), put_field(out.du, L.edge_du), put_field(out.dv, L.edge_dv);
     put(out.n, n[0], n[1]);
     c.edge_lines = n_lo + __builtin_popcount(in_hi);
   }
