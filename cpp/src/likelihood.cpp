@@ -146,7 +146,7 @@ CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& map
   const int W = maps.width, H = maps.height;
   CameraSums s;
   SampleSums edge_batch(maps.edge.data(), W), sil_batch(maps.silhouette.data(), W);
-  // A fresh batch has room for the kernel's whole vectors.
+  static_assert(SampleSums::kCapacity >= outline::kListingRoom, "a fresh batch has room for the listing");
   const outline::CameraListing c = outline::list_camera(L, base, use_edges, edge_batch.free_slots());
   edge_batch.commit(c.edge_lines);
   // Limbs behind the camera or outside the lens model count as outside: two edge samples, one silhouette.

@@ -178,7 +178,7 @@ TEST(Kernels, CameraListingFollowsTheLanesOnEveryLevel) {
     outside += __builtin_popcount(want.edge_outside[0] | want.edge_outside[1]);
     unusable += __builtin_popcount(want.unusable);
     for (ListFn fn : levels) {
-      std::int32_t buf[5][36];
+      std::int32_t buf[5][outline::kListingRoom];
       const outline::CameraListing got = fn(L, base, edges, {buf[0], buf[1], buf[2], buf[3], buf[4]});
       ASSERT_EQ(static_cast<int>(lines[0].size()), got.edge_lines) << "trial " << trial;
       for (int q = 0; q < 5; ++q)

@@ -69,6 +69,7 @@ struct GridCursor {
   int lane = 0, j = 0;
 };
 
+constexpr int kListingRoom = 32;  // entries list_camera may write per field
 // What list_camera found in one camera's lanes base .. base + kLimbLanes - 1; bit l of a mask is lane base + l.
 struct CameraListing {
   int edge_lines = 0;     // edge lines written (usable lanes, both ends inside the image)
@@ -97,12 +98,11 @@ void outline(const Params& p, const Frames& frames, Lanes& lanes);
 void columns(const Lanes& lanes, const Columns& columns);
 // The silhouette grid columns of the usable lanes from at.lane up to last whose grid lies inside the image
 // (grid_inside), as the same 16.16 lines columns() gives, converted to int32, with grid_na samples each:
-// from column at.j of lane at.lane on, in order, as many as fit in room (in whole groups of up to 8
-// columns of one lane); at moves past them. Returns how many were written. One call per camera and map
+// from column at.j of lane at.lane on, in order, as many as fit in room; at moves past them. Returns how many were written. One call per camera and map
 // pass instead of a call per column: most grids have only 2-4 columns.
 int grid_lines(const Lanes& lanes, int last, GridCursor& at, const LineSlots& out, int room);
-// One camera's edge lines that lie inside the image, at out (room for 2 * kLimbLanes + 16 entries: the
-// vector variant writes whole vectors), limb by limb, side 0 then side 1 (a limb's two lines run side by
+// One camera's edge lines that lie inside the image, at out (room for kListingRoom entries: the vector
+// variant writes two whole vectors per field), limb by limb, side 0 then side 1 (a limb's two lines run side by
 // side, so listed together they share cache lines; none when edges is false), and its counts.
 CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSlots& out);
 // Its name, for the benchmark report: "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable".
