@@ -151,7 +151,7 @@ BodyShape BodyShape::default_adult() {
 
 PoseParameters PoseParameters::default_limits() {
   // Zero pose: upright, facing +x, left side +y, arms straight backwards; the arms hang at
-  // q17 = -pi/2 (left) and q23 = +pi/2 (right). Flexion signs follow from the chain (see notes).
+  // q17 = -pi/2 (left) and q23 = +pi/2 (right). Flexion signs follow from the chain (see docs/design.md#body-model).
   // The pelvis rotation is the body's global orientation, not a joint: q0 in [-pi/2, pi/2] and q1 in
   // [-pi, pi] with a free heading q2 reach every orientation (lying, rolling, flipping).
   const double big = 16 * kPi, room = 1e4;
@@ -244,7 +244,7 @@ BodyModel BodyModel::default_model() {
 
 void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws) {
   const auto& L = model.shape().lengths;
-  // Each line is the product the notes give; the elementary rotations (an Euler rotation is three) and
+  // Each line is the product docs/design.md gives; the elementary rotations (an Euler rotation is three) and
   // the one-axis translations skip the product's exact zero terms (see turn_x).
   static const CosSin minus_quarter = cos_sin(-kPi / 2), plus_quarter = cos_sin(kPi / 2);  // Rx(-+pi/2)
   CosSin a[kDof];

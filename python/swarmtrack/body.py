@@ -30,7 +30,7 @@ def _batched(method):
 
 
 class BodyModel(_core.BodyModel):
-    """The Brown 31-DOF kinematic tree of 10 truncated elliptical cones (notes/brown-body-model.md).
+    """The Brown 31-DOF kinematic tree of 10 truncated elliptical cones (docs/design.md#body-model).
 
     Batch methods take poses of shape (n, 31) (or one pose (31,)) in radians and mm.
     """

@@ -1,4 +1,4 @@
-"""Error measures (notes/datasets.md section 4; the paper's Eq. 8-9; HumanEva's error.m), vectorised NumPy.
+"""Error measures (docs/data-formats.md#the-15-markers; the paper's Eq. 8-9; HumanEva's error.m), vectorised NumPy.
 
 Two point sets are used:
 - the 15 virtual markers (..., 15, 3) in the HumanEva order of `swarmtrack.body.MARKER_NAMES`;
@@ -50,7 +50,7 @@ PELVIS_ENDPOINT = _E["torsoDistal"]
 _PAIR_INDEX = np.array([[_E[m[0]], _E[m[-1]]] for m in MARKER_ENDPOINTS])
 
 # Our body model's endpoints: (limb index in limb_frames, which length, sign) for proximal (z = 0) and distal.
-# Arm cones extend along local -z (brown-body-model.md), hence the sign.
+# Arm cones extend along local -z (docs/design.md#shape-parameters), hence the sign.
 _LIMB_OF_SEGMENT = {"torso": (0, 0, 1), "head": (9, 17, 1),
                     "upperLArm": (5, 10, -1), "lowerLArm": (6, 11, -1),
                     "upperRArm": (7, 14, -1), "lowerRArm": (8, 15, -1),

@@ -1,6 +1,6 @@
 """Track one sequence with one search strategy, score every frame, and write the result directory.
 
-Result directory (DESIGN.md "Command line contract"):
+Result directory (docs/data-formats.md#result-folders):
 
     result.json      {"format": "swarmtrack-result", "algorithm", "seed", "budget", "config", "frames": [...],
                       "mean_error_mm", "mean_error_weighted_mm", ...}; written last, atomically

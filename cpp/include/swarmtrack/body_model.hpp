@@ -1,4 +1,4 @@
-// The Brown 31-DOF body model (notes/brown-body-model.md): shape, joint limits, forward kinematics,
+// The Brown 31-DOF body model (docs/design.md#body-model): shape, joint limits, forward kinematics,
 // joint centres, the 15 HumanEva markers and the hard prior (limits and self-intersection).
 //
 // BodyModel is immutable; forward kinematics writes into a caller-owned Workspace so that batch code

@@ -1,4 +1,4 @@
-// Bouguet / OpenCV plumb-bob camera (notes/datasets.md section 2): x_cam = R x_world + T (mm), then
+// Bouguet / OpenCV plumb-bob camera (docs/design.md#cameras): x_cam = R x_world + T (mm), then
 // the 5-coefficient distortion (k1 k2 p1 p2 k3), skew alpha_c and the pixel mapping.
 #pragma once
 

@@ -11,12 +11,12 @@ true when `folder/sequence.json` names this format. Layout (cameras numbered fro
     images/cam1/000000.png ...    frames, 8-bit PNG (greyscale, or RGB when "colour" is true)
     backgrounds/cam1/000000.png   frames of the empty scene, for learning the background model
     silhouettes/cam1/000000.png   true foreground masks 0/255 (synthetic data only; optional)
-    BodyShapeParameters.txt       the subject's shape (notes/brown-body-model.md)
+    BodyShapeParameters.txt       the subject's shape (docs/data-formats.md#pose-and-shape-files)
     PoseParameters.txt            31 motion std, 31 minima, 31 maxima
     InitialPose.txt               31 numbers: the pose of frame 0
     ground_truth/poses.txt        one line of 31 numbers per frame (when the truth is a model pose)
     ground_truth/markers.txt      one line of 45 numbers per frame: the 15 markers x (x, y, z) in mm,
-                                  HumanEva order (notes/datasets.md section 4), nan where missing
+                                  HumanEva order (docs/data-formats.md#the-15-markers), nan where missing
     motion_prior.json             {"max_abs_diff": [31], "std": [31], "n_frames"} (MotionPrior.save)
     training_poses.txt            optional: the poses the motion prior was learned from
 

@@ -1,7 +1,7 @@
-"""NumPy reference of the Brown 31-DOF body model (notes/brown-body-model.md).
+"""NumPy reference of the Brown 31-DOF body model (docs/design.md#body-model).
 
 Written for readability, not speed: every transform is an explicit (n, 4, 4) matrix product, in the
-order the notes state it. The C++ core is cross-checked against these functions.
+order docs/design.md states it. The C++ core is cross-checked against these functions.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""NumPy reference of the Bouguet plumb-bob projection (notes/datasets.md section 2)."""
+"""NumPy reference of the Bouguet plumb-bob projection (docs/design.md#cameras)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""DeepMimic motion clips (notes/datasets.md section 5) and their humanoid skeleton.
+"""DeepMimic motion clips (docs/data-formats.md#motion-files) and their humanoid skeleton.
 
 A clip is JSON `{"Loop": "wrap"|"none", "Frames": [[duration, root pos (3, m, y up), root quat (w,x,y,z),
 chest quat, neck quat, right hip quat, right knee angle, right ankle quat, right shoulder quat, right elbow

@@ -19,7 +19,7 @@ from swarmtrack.body import BodyModel
 
 MATERIALS = ("skin", "shirt", "trousers", "shoes", "hair", "print")
 
-# Limb indices of the Brown model (notes/brown-body-model.md).
+# Limb indices of the Brown model (docs/design.md#shape-parameters).
 TORSO, L_THIGH, L_SHIN, R_THIGH, R_SHIN, L_UARM, L_FARM, R_UARM, R_FARM, HEAD = range(10)
 # Length index of each limb's cone (L[...]): torso L0, thighs L2/L6, shins L3/L7, arms L10/L11/L14/L15, head L17.
 LIMB_LENGTH_INDEX = (0, 2, 3, 6, 7, 10, 11, 14, 15, 17)
