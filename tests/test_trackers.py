@@ -26,16 +26,18 @@ def run(seq, observations, name, start=None, threads=0, **options):
     return np.array(errors), estimates
 
 
-# Measured on this sequence (seed 1, 30 frames, clean), median over tracker seeds 0-2: APF, PSOPF and
-# APSOPF about 25-35 mm (a single seed can lose an arm for a while: up to about 55 mm); PF, whose weights
-# exp(log w) are nearly flat at this likelihood's scale, drifts to about 100 mm.
+# Measured on this sequence (seed 1, 30 frames, clean), median over tracker seeds 0-2, paper preset: APF,
+# PSOPF and APSOPF about 25-35 mm (a single seed can lose an arm for a while: up to about 55 mm); PF, whose
+# weights exp(log w) are nearly flat at this likelihood's scale, drifts to about 100 mm. The default preset
+# is as good or better here (the accuracy suite measures it on harder frames).
 LIMITS_MM = {"apf": 50.0, "psopf": 60.0, "apsopf": 50.0, "pf": 200.0}
 
 
+@pytest.mark.parametrize("preset", ["default", "paper"])
 @pytest.mark.parametrize("name", ["pf", "apf", "psopf", "apsopf"])
-def test_tracks_a_clean_walk(walk, name):
+def test_tracks_a_clean_walk(walk, name, preset):
     seq, obs = walk
-    runs = [run(seq, obs, name, seed=seed) for seed in range(3)]
+    runs = [run(seq, obs, name, seed=seed, preset=preset) for seed in range(3)]
     means = [errors.mean() for errors, _ in runs]
     assert np.median(means) < LIMITS_MM[name], np.round(means, 1)
     for errors, _ in runs:
@@ -48,12 +50,16 @@ def test_tracks_a_clean_walk(walk, name):
         assert abs(est.weights.sum() - 1) < 1e-9 and np.all(est.weights >= 0)
         assert seq.body.is_valid(est.particles).all()  # the hard prior holds for every particle
     if name == "apf":
-        assert all(len(e.betas) == 5 and np.allclose(e.survival_rates, 0.5, atol=1e-6) for e in estimates)
+        rate = 0.5 if preset == "paper" else 0.3
+        assert all(len(e.betas) == 5 and np.allclose(e.survival_rates, rate, atol=1e-6) for e in estimates)
     if name in ("pf", "apf"):
         assert all(e.evaluations == e.computed_evaluations == 1000 for e in estimates)
-    if name == "apsopf":  # early stop: fewer than the 20 iterations on average, never fewer than 5
+    if name == "apsopf":
         iterations = [e.iterations for e in estimates]
-        assert 5 <= min(iterations) and np.mean(iterations) < 20
+        if preset == "paper":  # early stop: fewer than the 20 iterations on average, never fewer than 5
+            assert 5 <= min(iterations) and np.mean(iterations) < 20
+        else:
+            assert iterations == [20] * len(iterations)
         assert all(e.evaluations == 50 * e.iterations for e in estimates)
 
 
@@ -108,6 +114,8 @@ def test_bad_input(walk):
         st.ApsoOptions(alpha=0.5)
     with pytest.raises(ValueError, match="unknown algorithm 'bogus'"):
         st.make_tracker("bogus", lik, seq.motion_prior)
+    with pytest.raises(ValueError, match="preset 'fast': expected one of default, paper"):
+        st.make_tracker("apf", lik, seq.motion_prior, preset="fast")
     assert "alpha0=0.8" in repr(st.ApsoOptions()) and "budget=1000" in repr(st.ApsoOptions())
 
 
@@ -117,5 +125,5 @@ def test_apf_crossover_keeps_particles_valid(walk):
     assert np.all(np.isfinite(errors)) and errors.mean() < 2 * LIMITS_MM["apf"]
     for est in estimates:
         assert seq.body.is_valid(est.particles).all()
-    plain, _ = run(seq, obs[:8], "apf", seed=0)
+    plain, _ = run(seq, obs[:8], "apf", seed=0, crossover=False)
     assert not np.array_equal(errors, plain)  # the option changes the search

@@ -75,6 +75,21 @@ def test_apsopf_frame_step_matches_reference(setup):
     np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
 
 
+def test_position_dynamics_shift_only_the_global_position(setup):
+    # dynamics="first_order_position": frame 2's shift is the mean's change over frame 1 on q3-q5 only.
+    s = setup
+    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, dynamics="first_order_position"))
+    tracker.initialise(s["start"])
+    est = tracker.step(s["obs"])
+    est2 = tracker.step(s["obs"])
+    shift = np.zeros(31)
+    shift[3:6] = np.clip(est.mean_pose - s["start"], -s["prior"].max_abs_diff, s["prior"].max_abs_diff)[3:6]
+    assert np.abs(shift).max() > 0  # the position did change over frame 1
+    r2 = ref.apsopf_step(est.particles, shift, 2, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
+    np.testing.assert_allclose(est2.particles, r2["particles"], atol=TOL)
+    np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
+
+
 def test_apf_frame_step_matches_reference(setup):
     s = setup
     tracker = st.APF(s["lik"], s["prior"], st.ApfOptions(seed=5, budget=500))

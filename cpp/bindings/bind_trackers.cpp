@@ -25,10 +25,17 @@ void common_fields(OptionsBinder<T>& b, Common common) {
                 const std::string s = py::str(v);
                 if (s == "first_order") common(o).dynamics = Dynamics::kFirstOrder;
                 else if (s == "zero_order") common(o).dynamics = Dynamics::kZeroOrder;
-                else throw py::value_error("dynamics must be 'first_order' or 'zero_order', got '" + s + "'");
+                else if (s == "first_order_position") common(o).dynamics = Dynamics::kFirstOrderPosition;
+                else
+                  throw py::value_error("dynamics must be 'first_order', 'zero_order' or 'first_order_position', got '" +
+                                        s + "'");
               },
               [common](const T& o) {
-                return py::str(common(const_cast<T&>(o)).dynamics == Dynamics::kFirstOrder ? "first_order" : "zero_order");
+                switch (common(const_cast<T&>(o)).dynamics) {
+                  case Dynamics::kFirstOrder: return py::str("first_order");
+                  case Dynamics::kZeroOrder: return py::str("zero_order");
+                  default: return py::str("first_order_position");
+                }
               });
 }
 

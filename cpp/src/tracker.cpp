@@ -77,8 +77,13 @@ Estimate Tracker::step(std::shared_ptr<const Observation> observation) {
   ++frame_;
   // First-order dynamics: the last inter-frame change of the estimate, limited to the learned maximum.
   PoseVector shift = PoseVector::Zero();
-  if (common_.dynamics == Dynamics::kFirstOrder && has_previous_)
+  if (common_.dynamics != Dynamics::kZeroOrder && has_previous_)
     shift = (last_mean_ - previous_mean_).cwiseMax(-prior_.max_abs_diff).cwiseMin(prior_.max_abs_diff);
+  if (common_.dynamics == Dynamics::kFirstOrderPosition) {
+    const PoseVector position = shift;
+    shift.setZero();
+    shift.segment<3>(3) = position.segment<3>(3);
+  }
   Estimate out;
   out.frame = frame_;
   search(shift, out);

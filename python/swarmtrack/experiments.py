@@ -50,6 +50,7 @@ class Cell:
     options: tuple = ()                        # sorted (name, value) tracker options
     load_options: tuple = ()                   # sorted (name, value) for swarmtrack.datasets.load
     likelihood_options: tuple = ()
+    preset: str = "default"                    # swarmtrack.presets
     group: str = ""                            # "" (the comparison), "noise-0.5", "budget-250", ...
     sweep: dict = field(default=None, compare=False, hash=False)   # the sweep value(s), for the report
 
@@ -66,7 +67,8 @@ class Cell:
     def config(self, seq=None) -> dict:
         seq = seq if seq is not None else self.open()
         return make_config(seq, self.algorithm, self.seed, self.budget, self.frames, dict(self.options),
-                           dict(self.likelihood_options), dataspec.canonical(self.dataset, dict(self.load_options)))
+                           dict(self.likelihood_options), dataspec.canonical(self.dataset, dict(self.load_options)),
+                           self.preset)
 
 
 def run_cell(cell: Cell, threads: int = 1, folder=None) -> dict:
@@ -75,7 +77,8 @@ def run_cell(cell: Cell, threads: int = 1, folder=None) -> dict:
     return track_sequence(seq, cell.algorithm, seed=cell.seed, threads=threads, budget=cell.budget,
                           out_dir=folder, frames=cell.frames, progress=False, plots=False, exports=False,
                           likelihood_options=dict(cell.likelihood_options),
-                          dataset=dataspec.canonical(cell.dataset, dict(cell.load_options)), **dict(cell.options))
+                          dataset=dataspec.canonical(cell.dataset, dict(cell.load_options)), preset=cell.preset,
+                          **dict(cell.options))
 
 
 def _status(cell: Cell, out_dir, seq_cache) -> str:
@@ -232,11 +235,11 @@ def _items(d):
 
 
 def comparison_cells(dataset, algorithms=ALGORITHMS, seeds=5, budget=1000, frames=None, options=None,
-                     load_options=None, likelihood_options=None):
+                     load_options=None, likelihood_options=None, preset="default"):
     algorithms = [check_algorithm(a) for a in algorithms]
     frames = tuple(frames) if isinstance(frames, (list, tuple)) else frames     # cells are hashable
     return [Cell(str(dataset), a, s, int(budget), frames, _items(options), _items(load_options),
-                 _items(likelihood_options), "", {"budget": int(budget)})
+                 _items(likelihood_options), preset, "", {"budget": int(budget)})
             for a in algorithms for s in _seeds(seeds)]
 
 
@@ -267,7 +270,7 @@ def budget_cells(dataset, budgets=DEFAULT_BUDGETS, **kw):
 def compare(dataset, algorithms=ALGORITHMS, seeds=5, out_dir="compare-out", executor="local", budget=1000,
             frames=None, workers=None, threads=None, noise_levels=None, budgets=None, options=None,
             load_options=None, likelihood_options=None, report=True, video=True, progress=True,
-            dask_options=None) -> dict:
+            dask_options=None, preset="default") -> dict:
     """Run the comparison (and, when asked, the robustness and budget sweeps) and write the report.
 
     dataset: a path or a synthetic spec (see swarmtrack.dataspec); seeds: a count or a list. Returns
@@ -275,7 +278,7 @@ def compare(dataset, algorithms=ALGORITHMS, seeds=5, out_dir="compare-out", exec
     """
     dataspec.check(dataset)
     common = dict(algorithms=algorithms, seeds=seeds, frames=frames, options=options, load_options=load_options,
-                  likelihood_options=likelihood_options)
+                  likelihood_options=likelihood_options, preset=preset)
     main = comparison_cells(dataset, budget=budget, **common)
     robust = robustness_cells(dataset, noise_levels, budget=budget, **common) if noise_levels else []
     curve = budget_cells(dataset, budgets, **common) if budgets else []

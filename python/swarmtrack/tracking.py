@@ -98,12 +98,13 @@ def _jsonable(value):
     return repr(value)
 
 
-def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_options=None, dataset=None) -> dict:
+def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_options=None, dataset=None,
+                preset="default") -> dict:
     """What determines a run's result (thread count does not: results are identical for any)."""
     start, stop = frame_range(seq, frames)
     return {"dataset": dataset if dataset is not None else seq.name, "sequence": seq.name,
             "n_cameras": len(seq.cameras), "algorithm": check_algorithm(algorithm), "seed": int(seed),
-            "budget": int(budget), "frames": [start, stop], "options": _jsonable(options or {}),
+            "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(options or {}),
             "likelihood_options": _jsonable(likelihood_options or {}), "result_version": RESULT_VERSION}
 
 
@@ -309,11 +310,13 @@ def _progress_bar(enabled, total, initial, desc):
 
 
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
-                   likelihood_options=None, dataset=None, plots=True, exports=True, **options) -> dict:
+                   likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
+                   **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
-    threads (0: all cores); frames: None, N or (start, stop); options: more tracker options (st.make_tracker);
+    threads (0: all cores); frames: None, N or (start, stop); preset: "default" or "paper"
+    (swarmtrack.presets); options: more tracker options, on top of the preset's (st.make_tracker);
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
     configuration (default the sequence's name). An out_dir holding a finished run of the same configuration
     returns that result; one holding a partial run resumes it (see the module's notes).
@@ -321,7 +324,7 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     import swarmtrack as st
     algorithm = check_algorithm(algorithm)
     start, stop = frame_range(seq, frames)
-    config = make_config(seq, algorithm, seed, budget, (start, stop), options, likelihood_options, dataset)
+    config = make_config(seq, algorithm, seed, budget, (start, stop), options, likelihood_options, dataset, preset)
     done = []
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
@@ -343,7 +346,8 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
 
     lik_opts = st.LikelihoodOptions(**{**(likelihood_options or {}), "threads": int(threads)})
     lik = st.Likelihood(seq.body, seq.cameras, lik_opts)
-    tracker = st.make_tracker(algorithm, lik, seq.motion_prior, seed=int(seed), budget=int(budget), **options)
+    tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=preset, seed=int(seed), budget=int(budget),
+                              **options)
     tracker.initialise(np.ascontiguousarray(initial_pose(seq, start)))
 
     log = _Log(out / PROGRESS_FILE, config, done) if out is not None else None

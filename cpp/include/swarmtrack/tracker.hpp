@@ -21,7 +21,10 @@ struct MotionPrior {
   void validate() const;
 };
 
-enum class Dynamics { kFirstOrder, kZeroOrder };
+// First order: every particle moves by the estimate's last change; zero order: no drift; position:
+// first order on the global position (q3-q5) only, as a body's path is smooth where its joints' angles
+// swing back and forth.
+enum class Dynamics { kFirstOrder, kZeroOrder, kFirstOrderPosition };
 
 // Options every strategy has.
 struct CommonOptions {

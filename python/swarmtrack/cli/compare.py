@@ -9,7 +9,7 @@ from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithms": ["pf", "apf", "psopf", "apsopf"], "seeds": 5, "executor": "local", "out": None,
             "budget": 1000, "frames": None, "option": {}, "workers": None, "threads": None, "noise_levels": None,
-            "budgets": None, "video": True, "quiet": False,
+            "budgets": None, "video": True, "quiet": False, "preset": "default",
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
 
 EPILOG = """\
@@ -92,7 +92,8 @@ def sweep_settings(s):
     return dict(algorithms=algorithms, seeds=parse_seeds(s["seeds"]), executor=s["executor"],
                 budget=O.whole_number("budget", s["budget"]), frames=O.parse_frames(s["frames"]), workers=workers,
                 threads=threads, noise_levels=noise, budgets=budgets,
-                options=O.tracker_options(s["option"], algorithms), video=bool(s["video"]), progress=not s["quiet"])
+                options=O.tracker_options(s["option"], algorithms), video=bool(s["video"]), progress=not s["quiet"],
+                preset=s["preset"])
 
 
 def run_and_print(dataset, out, settings, load_options=None):

@@ -181,6 +181,9 @@ def common_arguments(p):
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="a tracker option (repeatable), e.g. --option alpha0=0.7 --option early_stop=false; "
                         "see the options classes (st.ApsoOptions() etc.) for names")
+    p.add_argument("--preset", choices=("default", "paper"), default=None,
+                   help="tracker settings to start from: default (what measured best on the accuracy suite) or "
+                        "paper (the paper's settings); --option values go on top (default: default)")
     p.add_argument("--config", metavar="FILE", help="read options from a TOML file (command-line options win)")
     p.add_argument("--quiet", action="store_true", default=None, help="no progress bars or summary")
 

@@ -8,6 +8,7 @@ from swarmtrack.cli import UserError
 from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
+            "preset": "default",
             "video": False, "plots": True, "quiet": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
 
@@ -74,7 +75,8 @@ def run(args):
     seq = dataspec.open_dataset(args.dataset, load_options)
     result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
-                            dataset=dataspec.canonical(args.dataset, load_options), **tracker_options)
+                            dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
+                            **tracker_options)
     if s["video"]:
         from swarmtrack import overlay
         from swarmtrack.tracking import poses_of

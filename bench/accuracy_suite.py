@@ -1,0 +1,83 @@
+"""The accuracy suite (swarmtrack.suite): every sequence x tracker x seed at one budget, and PARSEC bodytrack
+on the same exported folders when a binary is given (bench/bodytrack_peer.py says how to build it).
+
+  python bench/accuracy_suite.py [--out suite-out] [--seeds 5] [--frames 100] [--budget 1000]
+         [--preset default|paper] [--sequences walk,dm-run] [--trackers pf,apf,psopf,apsopf]
+         [--bodytrack BIN] [--bodytrack-particles 200,4000]
+
+Writes OUT/table.md (mean ± std over seeds of each run's mean 15-marker error, mm, and the share of frames
+over 100 mm), OUT/table.json (also the longest run of frames over 100 mm), OUT/suite.png, one file per cell
+under OUT/cells/ (an interrupted run resumes) and the exported sequences under OUT/data/. bodytrack is
+deterministic (fixed seeds), so it has one run per sequence; its frame 0 is left out, as the trackers'.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from swarmtrack import suite  # noqa: E402
+from swarmtrack.textfiles import write_atomically  # noqa: E402
+
+
+def bodytrack_cells(binary, out, names, frames, particles, layers=5) -> dict:
+    """{(sequence, "bodytrack NxL", 0): cell}, one bodytrack run per sequence, each written once."""
+    import bodytrack_peer
+    cells = {}
+    for name in names:
+        label = f"bodytrack {particles}x{layers}"
+        path = out / "cells" / name / f"bodytrack-{particles}x{layers}.json"
+        if not path.is_file():
+            r = bodytrack_peer.score_bodytrack(binary, out / "data" / name, frames=frames, particles=particles,
+                                               layers=layers)
+            errors = [e for e in r["errors_mm"][1:]]
+            cell = {"errors_mm": errors, "tracker_seconds": None, **suite.cell_stats(errors)}
+            write_atomically(path, json.dumps(cell) + "\n")
+        cells[(name, label, 0)] = json.loads(path.read_text())
+        print(f"{name} {label}: {cells[(name, label, 0)]['mean_mm']:.1f} mm", flush=True)
+    return cells
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="suite-out")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--budget", type=int, default=1000)
+    ap.add_argument("--preset", default="default", choices=("default", "paper"))
+    ap.add_argument("--sequences", help=f"comma-separated (default all: {','.join(suite.BY_NAME)})")
+    ap.add_argument("--trackers", default=",".join(suite.TRACKERS))
+    ap.add_argument("--bodytrack", help="path of a PARSEC bodytrack binary (its rows are skipped without one)")
+    ap.add_argument("--bodytrack-particles", default="200", help="particles per layer of its runs (5 layers)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    names = args.sequences.split(",") if args.sequences else list(suite.BY_NAME)
+    try:
+        result = suite.run_suite(out, sequences=names, trackers=args.trackers.split(","), seeds=args.seeds,
+                                 frames=args.frames, budget=args.budget, preset=args.preset,
+                                 progress=lambda s: print(s, flush=True))
+    except ValueError as exc:
+        print(f"accuracy_suite: {exc}", file=sys.stderr)
+        return 2
+    extra = {}
+    if args.bodytrack and Path(args.bodytrack).is_file():
+        for particles in args.bodytrack_particles.split(","):
+            extra.update(bodytrack_cells(args.bodytrack, out, names, args.frames, int(particles)))
+    else:
+        print("accuracy_suite: no --bodytrack binary given, so the bodytrack rows are skipped (build it as "
+              "bench/bodytrack_peer.py explains)", file=sys.stderr)
+    rows = suite.summarise(result["cells"], extra)
+    table = suite.markdown(rows)
+    write_atomically(out / "table.md", f"preset {args.preset}, {args.budget} evaluations per frame, {args.frames} "
+                     f"frames, {args.seeds} seeds\n\n" + table)
+    write_atomically(out / "table.json", json.dumps(rows, indent=1) + "\n")
+    suite.plot(rows, out / "suite.png")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
