@@ -43,7 +43,8 @@ def binary_path():
     return found[0] if found else None
 
 
-def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=True, progress=None):
+def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=True, progress=None,
+        preset="default"):
     import swarmtrack as st
     from swarmtrack.reference.likelihood import log_likelihood
     from swarmtrack.reference.scene import Scene
@@ -55,7 +56,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     q = np.clip(scene.pose + rng.normal(size=(poses, 31)) * body.motion_std * 2, body.lower, body.upper)
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                           "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
-              "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats,
+              "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats, "preset": preset,
                            "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
 
     say("features")
@@ -94,7 +95,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         for threads in (1, 2):
             fx = extractors[threads]
             lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
-            tracker = st.make_tracker(name, lik, prior, seed=seed)
+            tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, outside, iterations = [], [], []
             recycled = [st.Observation(), st.Observation()]  # alternate: the tracker holds the last one

@@ -209,7 +209,8 @@ def markdown(rows) -> str:
         cells = []
         for t in trackers:
             r = at.get((s, t))
-            cells.append("" if r is None else f"{r['mean_mm']:.1f} ± {r['std_mm']:.1f} ({100 * r['over_100mm']:.0f}%)")
+            spread = f" ± {r['std_mm']:.1f}" if r is not None and r["seeds"] > 1 else ""  # bodytrack: one run
+            cells.append("" if r is None else f"{r['mean_mm']:.1f}{spread} ({100 * r['over_100mm']:.0f}%)")
         lines.append(f"| {s} | " + " | ".join(cells) + " |")
     means = []
     for t in trackers:

@@ -16,6 +16,8 @@ def add_parser(sub):
     p.add_argument("--repeats", type=int, default=15, help="repeats per timing; medians are reported (default 15)")
     p.add_argument("--frames", type=int, default=20, help="frames per tracker timing (default 20)")
     p.add_argument("--no-binary", action="store_true", help="do not run the standalone C++ benchmark binary")
+    p.add_argument("--preset", choices=("default", "paper"), default="default",
+                   help="the trackers' settings (swarmtrack.presets; default: default)")
     return p
 
 
@@ -24,7 +26,7 @@ def run(args):
 
     if args.repeats < 1 or args.frames < 1:
         raise ValueError("--repeats and --frames must be positive")
-    r = benchmark.run(repeats=args.repeats, frames=args.frames, with_binary=not args.no_binary,
+    r = benchmark.run(repeats=args.repeats, frames=args.frames, with_binary=not args.no_binary, preset=args.preset,
                       progress=lambda m: print(f"bench: {m}", file=sys.stderr))
     lik = r["likelihood"]
     print(f"features (4 views): {r['features_ms_per_frame']:.2f} ms per frame on 1 thread, "
