@@ -50,29 +50,32 @@ def main(argv=None) -> int:
     ap.add_argument("--preset", default="default", choices=("default", "paper"))
     ap.add_argument("--sequences", help=f"comma-separated (default all: {','.join(suite.BY_NAME)})")
     ap.add_argument("--trackers", default=",".join(suite.TRACKERS))
+    ap.add_argument("--held-out", type=int, default=0, metavar="K",
+                    help="make every sequence again with its seed plus K: frames no setting was chosen on")
     ap.add_argument("--bodytrack", help="path of a PARSEC bodytrack binary (its rows are skipped without one)")
     ap.add_argument("--bodytrack-particles", default="200", help="particles per layer of its runs (5 layers)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     names = args.sequences.split(",") if args.sequences else list(suite.BY_NAME)
+    data_names = [f"{n}+{args.held_out}" if args.held_out else n for n in names]
     try:
         result = suite.run_suite(out, sequences=names, trackers=args.trackers.split(","), seeds=args.seeds,
                                  frames=args.frames, budget=args.budget, preset=args.preset,
-                                 progress=lambda s: print(s, flush=True))
+                                 held_out=args.held_out, progress=lambda s: print(s, flush=True))
     except ValueError as exc:
         print(f"accuracy_suite: {exc}", file=sys.stderr)
         return 2
     extra = {}
     if args.bodytrack and Path(args.bodytrack).is_file():
         for particles in args.bodytrack_particles.split(","):
-            extra.update(bodytrack_cells(args.bodytrack, out, names, args.frames, int(particles)))
+            extra.update(bodytrack_cells(args.bodytrack, out, data_names, args.frames, int(particles)))
     else:
         print("accuracy_suite: no --bodytrack binary given, so the bodytrack rows are skipped (build it as "
               "bench/bodytrack_peer.py explains)", file=sys.stderr)
     rows = suite.summarise(result["cells"], extra)
     table = suite.markdown(rows)
     write_atomically(out / "table.md", f"preset {args.preset}, {args.budget} evaluations per frame, {args.frames} "
-                     f"frames, {args.seeds} seeds\n\n" + table)
+                     f"frames, {args.seeds} seeds, held out {args.held_out}\n\n" + table)
     write_atomically(out / "table.json", json.dumps(rows, indent=1) + "\n")
     suite.plot(rows, out / "suite.png")
     print(table)

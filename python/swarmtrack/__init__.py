@@ -10,7 +10,11 @@ from swarmtrack.trackers import (APF, APSOPF, PF, PSOPF, ApfOptions, ApsoOptions
                                  Tracker, make_tracker)
 from swarmtrack import datasets
 
-__version__ = "0.1.0"
+try:  # one version source: pyproject.toml, through the installed package's metadata
+    from importlib.metadata import PackageNotFoundError, version
+    __version__ = version("swarmtrack")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
 __all__ = ["APF", "APSOPF", "ApfOptions", "ApsoOptions", "BodyModel", "Camera", "Estimate", "FeatureExtractor",
            "FeatureOptions", "FormatError", "Likelihood", "LikelihoodOptions", "Observation", "PF", "PSOPF",
            "PfOptions", "PsoOptions", "Tracker", "datasets", "make_tracker", "__version__"]

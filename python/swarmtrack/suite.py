@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -140,14 +140,19 @@ def track_cell(seq, observations, algorithm, seed, budget, options, preset="defa
 
 
 def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, budget=1000, options=None,
-              preset="default", data_dir=None, progress=print) -> dict:
+              preset="default", data_dir=None, progress=print, held_out=0) -> dict:
     """Run every (sequence, tracker, seed) cell not yet written; return {"cells": ..., "table": ...}.
 
-    preset: the trackers' settings (swarmtrack.presets); options: {tracker: {option: value}} on top."""
+    preset: the trackers' settings (swarmtrack.presets); options: {tracker: {option: value}} on top;
+    held_out: when not 0, every sequence is made again with its seed plus held_out (another subject, room,
+    motion variation and noise: frames no setting was chosen on), named e.g. "walk+1000"."""
     from swarmtrack.datasets import brown
+    from swarmtrack.presets import preset_options
     out = Path(out_dir)
     data = Path(data_dir) if data_dir is not None else out / "data"
     specs = [sequence_named(n) for n in sequences] if sequences else list(SEQUENCES)
+    if held_out:
+        specs = [replace(s, seed=s.seed + int(held_out), name=f"{s.name}+{int(held_out)}") for s in specs]
     options = options or {}
     cells = {}
     for spec in specs:
@@ -159,7 +164,8 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
                 path = out / "cells" / spec.name / f"{algorithm}-s{seed}.json"
                 config = {"sequence": spec.name, "spec": repr(spec), "frames": int(frames), "algorithm": algorithm,
                           "seed": seed, "budget": int(budget), "preset": preset,
-                          "options": {k: repr(v) for k, v in sorted(opts.items())},
+                          "options": {k: repr(v) for k, v in sorted({**preset_options(preset, algorithm),
+                                                                     **opts}.items())},
                           "suite_version": SUITE_VERSION}
                 if path.is_file():
                     cell = json.loads(path.read_text())
