@@ -95,11 +95,24 @@ def test_malformed_cal_files_name_the_file_and_problem(tmp_path):
 @pytest.mark.parametrize("bad, fragment", [
     (np.zeros((3, 2)), "shape (n, 3)"),
     (np.full((2, 3), np.nan), "NaN"),
-    (np.zeros((4, 6))[:, ::2], "C-contiguous"),
     (np.array([["x", "y", "z"]]), "numeric"),
+    ([[1.0, 2.0, 3.0], [1.0, 2.0]], "not an array of numbers"),
 ])
 def test_bad_points_raise_value_error(bad, fragment):
     cam = look_at_camera(np.random.default_rng(5))
     with pytest.raises(ValueError, match="points") as info:
         cam.project(bad)
     assert fragment in str(info.value)
+
+
+def test_points_of_any_layout_or_dtype_project_as_their_contiguous_copy():
+    cam = look_at_camera(np.random.default_rng(6))
+    pts = np.random.default_rng(7).normal(0, 300, (8, 3)) + [0, 0, 900]
+    views = {"transposed": pts.T.copy().T, "column slice": np.hstack([pts, pts])[:, 1:4],
+             "strided": np.repeat(pts, 3, 0)[::3], "list": pts.tolist(), "float32": pts.astype(np.float32),
+             "int": np.rint(pts).astype(np.int32).T.copy().T}
+    for name, view in views.items():
+        exact = np.ascontiguousarray(view, dtype=float)
+        for got, want in zip(cam.project(view), cam.project(exact)):
+            np.testing.assert_array_equal(got, want, err_msg=name)
+        np.testing.assert_array_equal(cam.p_in_cam(view), cam.p_in_cam(exact), err_msg=name)

@@ -86,3 +86,14 @@ def test_bad_images_name_the_camera(scene):
         fresh.learn_background(1, np.zeros((0, 120, 160), np.uint8))
     with pytest.raises(ValueError, match="blur_ksize"):
         st.FeatureOptions(blur_ksize=4)
+
+
+def test_image_views_give_the_contiguous_copys_maps(scene):
+    fx, obs = _extract(scene, st.FeatureOptions())
+    # A view of a larger frame (a crop with a row stride) and a Fortran-order copy: copied once at the boundary.
+    views = [np.pad(im, [(0, 0), (0, 7)] + [(0, 0)] * (im.ndim - 2))[:, :im.shape[1]] for im in scene.images]
+    views[1] = np.asfortranarray(scene.images[1])
+    again = fx.extract(views)
+    for c in range(len(scene.images)):
+        np.testing.assert_array_equal(again.edge_map(c), obs.edge_map(c))
+        np.testing.assert_array_equal(again.silhouette_map(c), obs.silhouette_map(c))

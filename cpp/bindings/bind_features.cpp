@@ -13,7 +13,8 @@ namespace py = pybind11;
 namespace swarmtrack::bindings {
 namespace {
 
-// A uint8 image array (H, W) or (H, W, 3), C-contiguous; `who` names it in errors.
+// A uint8 image array (H, W) or (H, W, 3), made C-contiguous (a view such as a crop is copied once);
+// `who` names it in errors. Other dtypes are refused: the maps read the values as grey levels.
 py::array_t<std::uint8_t> checked_image(const py::handle& obj, const std::string& who, bool allow_colour = true) {
   if (!py::isinstance<py::array>(obj)) throw py::value_error(who + ": expected a numpy uint8 array");
   py::array a = py::reinterpret_borrow<py::array>(obj);
@@ -21,8 +22,7 @@ py::array_t<std::uint8_t> checked_image(const py::handle& obj, const std::string
     throw py::value_error(who + ": expected dtype uint8, got " + py::str(a.dtype()).cast<std::string>());
   const bool ok_shape = a.ndim() == 2 || (allow_colour && a.ndim() == 3 && a.shape(2) == 3);
   if (!ok_shape) throw py::value_error(who + ": expected shape (H, W)" + std::string(allow_colour ? " or (H, W, 3)" : ""));
-  if (!(a.flags() & py::array::c_style)) throw py::value_error(who + ": array is not C-contiguous");
-  return py::array_t<std::uint8_t>(a);
+  return py::array_t<std::uint8_t, py::array::c_style>::ensure(a);
 }
 
 ImageView view_of(const py::array_t<std::uint8_t>& a) {

@@ -146,9 +146,9 @@ void bind_trackers(py::module_& m) {
       .def_property_readonly("frame", &Tracker::frame)
       .def_property_readonly("particle_count", &Tracker::particle_count)
       .def("initialise", [](Tracker& t, const py::handle& poses) {
-        py::array a = py::array(py::module_::import("numpy").attr("atleast_2d")(
-            py::module_::import("numpy").attr("asarray")(poses, "float64")));
-        const auto q = checked_matrix(a.attr("copy")(), "pose", kDof, true);
+        py::array a = numeric_array(poses, "pose");
+        if (a.ndim() == 1) a = a.attr("reshape")(1, -1);
+        const auto q = checked_matrix(a, "pose", kDof, true);
         t.initialise(as_map(q));
       }, py::arg("pose"), "one start pose (31,) or particles (N, 31)")
       .def("step", [](Tracker& t, std::shared_ptr<Observation> obs) {
