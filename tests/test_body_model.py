@@ -66,13 +66,27 @@ def test_single_pose_and_dtype_conversion(body):
     np.testing.assert_array_equal(body.markers(np.zeros((2, 31), dtype=np.int32)), body.markers(np.zeros((2, 31))))
 
 
+def test_any_array_like_of_poses_gives_the_contiguous_copys_numbers(body):
+    q = random_valid_poses(body, 6, np.random.default_rng(7))
+    views = {"transposed": q.T.copy().T, "strided": np.repeat(q, 2, 0)[::2],
+             "column slice": np.hstack([q, q])[:, :31], "list": q.tolist(), "float32": q.astype(np.float32)}
+    for name, view in views.items():
+        exact = np.ascontiguousarray(view, dtype=float)
+        assert view is not exact, name
+        for method in (body.limb_frames, body.markers, body.is_valid, body.joint_centres, body.pair_depths):
+            np.testing.assert_array_equal(method(view), method(exact), err_msg=f"{name}: {method.__name__}")
+    ints = np.rint(q * 100).astype(np.int64)
+    np.testing.assert_array_equal(body.markers(ints.T.copy().T), body.markers(ints.astype(float)))
+
+
 @pytest.mark.parametrize("bad, fragment", [
     (np.zeros((3, 30)), "shape (n, 31)"),
     (np.zeros((2, 3, 31)), "shape (n, 31)"),
     (np.array([["a"] * 31]), "numeric"),
     (np.full((2, 31), np.nan), "NaN"),
     (np.full((2, 31), np.inf), "NaN or inf"),
-    (np.zeros((4, 62))[:, ::2], "C-contiguous"),
+    ([[0.0] * 31, [0.0] * 30], "not an array of numbers"),
+    (np.zeros((2, 31), dtype=complex), "numeric"),
 ])
 def test_bad_poses_raise_value_error_naming_the_argument(body, bad, fragment):
     for method in (body.limb_frames, body.markers, body.is_valid, body.joint_centres):

@@ -46,7 +46,7 @@ def test_pose_parameters_with_min_above_max(tmp_path, body):
     values = p.read_text().split()
     values[31 + 9], values[62 + 9] = "1", "0"
     p.write_text(" ".join(values))
-    with pytest.raises(st.FormatError, match="PoseParameters.txt: DOF 9: min 1.0 > max 0.0"):
+    with pytest.raises(st.FormatError, match=r"PoseParameters.txt: DOF 9 \(left knee\): min 1 \(item 41\) > max 0 \(item 72\); need min <= max"):
         st.BodyModel.from_brown_files(tmp_path / "BodyShapeParameters.txt", p)
 
 

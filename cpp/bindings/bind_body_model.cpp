@@ -4,6 +4,7 @@
 
 #include "arrays.hpp"
 #include "swarmtrack/body_model.hpp"
+#include "swarmtrack/pose_diagnostics.hpp"
 #include "thread_pools.hpp"
 
 namespace py = pybind11;
@@ -12,7 +13,7 @@ namespace swarmtrack::bindings {
 namespace {
 
 BodyModel make_model(const py::handle& limbs, const py::handle& lengths, const py::handle& motion_std,
-                     const py::handle& lower, const py::handle& upper) {
+                     const py::handle& lower, const py::handle& upper, double tolerance_mm) {
   const auto limb_table = checked_matrix(limbs, "limbs", 4, true);
   if (limb_table.shape(0) != kLimbs) throw py::value_error("limbs: expected shape (10, 4)");
   BodyShape shape;
@@ -24,7 +25,7 @@ BodyModel make_model(const py::handle& limbs, const py::handle& lengths, const p
   params.motion_std = checked_vector(motion_std, "motion_std", kDof);
   params.lower = checked_vector(lower, "lower", kDof);
   params.upper = checked_vector(upper, "upper", kDof);
-  return BodyModel(shape, params);
+  return BodyModel(shape, params, tolerance_mm);
 }
 
 py::array_t<double> limb_table(const BodyModel& m) {
@@ -64,9 +65,11 @@ py::array_t<T> batch(const py::handle& poses, std::vector<py::ssize_t> tail, Fn 
 void bind_body_model(py::module_& m) {
   py::class_<BodyModel>(m, "BodyModel", "The Brown 31-DOF body model (immutable).")
       .def(py::init(&make_model), py::arg("limbs"), py::arg("lengths"), py::arg("motion_std"), py::arg("lower"),
-           py::arg("upper"),
+           py::arg("upper"), py::kw_only(), py::arg("self_intersection_tolerance_mm") = 0.0,
            "limbs (10, 4): bottom radius, top radius, x scale, y scale; lengths (18,) mm; "
-           "motion_std, lower, upper (31,) as in PoseParameters.txt.")
+           "motion_std, lower, upper (31,) as in PoseParameters.txt; self_intersection_tolerance_mm: how deep "
+           "limbs may interpenetrate and the pose still be valid (0: not at all).")
+      .def_property_readonly("self_intersection_tolerance_mm", &BodyModel::self_intersection_tolerance)
       .def_property_readonly("limbs", &limb_table)
       .def_property_readonly("lengths", [](const BodyModel& b) { return to_array(b.shape().lengths); })
       .def_property_readonly("motion_std", [](const BodyModel& b) { return to_array(b.pose_parameters().motion_std); })
@@ -109,7 +112,23 @@ void bind_body_model(py::module_& m) {
         return batch<bool>(poses, {}, [&](const auto& q, bool* out) {
           batch_is_valid(b, q, out, pool_for(threads));
         });
-      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n,) within joint limits and not self-intersecting");
+      }, py::arg("poses"), py::arg("threads") = 0, "(n, 31) -> (n,) within joint limits and not self-intersecting")
+      .def("pair_depths", [](const BodyModel& b, const py::handle& poses) {
+        const auto n_pairs = static_cast<py::ssize_t>(b.tested_pairs().size());
+        return batch<double>(poses, {n_pairs}, [&](const auto& q, double* out) {
+          Workspace ws;
+          for (Eigen::Index i = 0; i < q.rows(); ++i) {
+            forward_kinematics(b, q.row(i).data(), ws);
+            pair_depths(b, ws, out + i * n_pairs);
+          }
+        });
+      }, py::arg("poses"),
+         "(n, 31) -> (n, len(tested_pairs)) mm: the sum of the pair's inscribed radii at the axes' closest points "
+         "less their distance (positive: interpenetrating; the test rejects depths above the tolerance)")
+      .def("hard_prior_failure", [](const BodyModel& b, const py::handle& pose) {
+        const Eigen::VectorXd q = checked_vector(pose, "pose", kDof, false);
+        return describe_hard_prior_failure(b, q.data());
+      }, py::arg("pose"), "why one pose (31,) fails the hard prior, in one line; '' when it is valid");
 
   m.def("default_shape", [] {
     const BodyModel b = BodyModel::default_model();
@@ -121,6 +140,7 @@ void bind_body_model(py::module_& m) {
   }, "(motion_std, lower, upper) defaults allowing normal human motion");
   m.attr("limb_names") = limb_names();
   m.attr("joint_names") = joint_names();
+  m.attr("dof_names") = dof_names();
 }
 
 }  // namespace swarmtrack::bindings

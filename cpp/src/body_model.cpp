@@ -200,22 +200,41 @@ PoseVector BodyModel::default_pose() {
   return q;
 }
 
-BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params) : shape_(shape), params_(params) {
+const std::array<std::string, kDof>& dof_names() {
+  static const std::array<std::string, kDof> names = {
+      "pelvis rotation x", "pelvis rotation y", "pelvis rotation z", "pelvis x", "pelvis y", "pelvis z",
+      "left hip x", "left hip y", "left hip z", "left knee", "right hip x", "right hip y", "right hip z",
+      "right knee", "left clavicle x", "left clavicle y", "left shoulder x", "left shoulder y",
+      "left shoulder z", "left elbow", "right clavicle x", "right clavicle y", "right shoulder x",
+      "right shoulder y", "right shoulder z", "right elbow", "thorax y", "thorax z", "head x", "head y",
+      "head z"};
+  return names;
+}
+
+BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm)
+    : shape_(shape), params_(params), tolerance_(self_intersection_tolerance_mm) {
+  require(std::isfinite(tolerance_) && tolerance_ >= 0,
+          "self_intersection_tolerance_mm = " + std::to_string(tolerance_) + " must be finite and >= 0");
   const auto& names = limb_names();
+  const char* fields[4] = {"bottom radius", "top radius", "x scale", "y scale"};
   for (int i = 0; i < kLimbs; ++i) {
     const LimbShape& l = shape.limbs[i];
-    std::ostringstream who;
-    who << "limb " << i << " (" << names[i] << ")";
-    require(std::isfinite(l.bottom_radius) && l.bottom_radius > 0 && std::isfinite(l.top_radius) &&
-                l.top_radius > 0,
-            who.str() + ": radii must be finite and positive");
-    require(std::isfinite(l.x_scale) && l.x_scale > 0 && std::isfinite(l.y_scale) && l.y_scale > 0,
-            who.str() + ": x/y scales must be finite and positive");
+    const double values[4] = {l.bottom_radius, l.top_radius, l.x_scale, l.y_scale};
+    for (int f = 0; f < 4; ++f) {
+      std::ostringstream who;
+      who << "limb " << i << " (" << names[i] << ") " << fields[f] << " = " << values[f]
+          << " must be finite and positive";
+      require(std::isfinite(values[f]) && values[f] > 0, who.str());
+    }
   }
+  // The chain uses 14 of the 18 lengths; L[4], L[8], L[12], L[16] (feet and hands) are unused and real
+  // files (bodytrack's) may hold 0 there, so they need only be finite.
   for (int k = 0; k < kLengths; ++k) {
+    const bool used = k % 4 != 0 || k == 0;
     std::ostringstream who;
-    who << "length L[" << k << "] = " << shape.lengths[k] << " must be finite and positive";
-    require(std::isfinite(shape.lengths[k]) && shape.lengths[k] > 0, who.str());
+    who << "length L[" << k << "] = " << shape.lengths[k]
+        << (used ? " must be finite and positive" : " must be finite (unused by the chain)");
+    require(std::isfinite(shape.lengths[k]) && (!used || shape.lengths[k] > 0), who.str());
   }
   for (int d = 0; d < kDof; ++d) {
     std::ostringstream who;
@@ -543,7 +562,7 @@ bool limbs_touch(const BodyModel& model, int i, int j, const Vector3d& pi, const
                  const Vector3d& ej) {
   double s, t;
   const double d2 = segment_distance_squared(pi, ei, pj, ej, s, t);
-  const double reach = model.inner_radius(i, s) + model.inner_radius(j, t);
+  const double reach = model.reach(i, s, j, t);
   return d2 < reach * reach;
 }
 }  // namespace
@@ -674,7 +693,10 @@ SWARMTRACK_AVX512 void self_intersecting_avx512(const BodyModel& model, const Wo
     if (!overlap) continue;
     __m512d s, t;
     const __m512d d2 = segment_distance_squared8(origin[i], end[i], origin[j], end[j], s, t);
-    const __m512d reach = _mm512_add_pd(inner_radius8(model, i, s), inner_radius8(model, j, t));
+    // model.reach in the lanes: the same operations (max(x, 0) is x for the positive sums).
+    const __m512d reach = _mm512_max_pd(_mm512_sub_pd(_mm512_add_pd(inner_radius8(model, i, s), inner_radius8(model, j, t)),
+                                                      _mm512_set1_pd(model.self_intersection_tolerance())),
+                                        _mm512_setzero_pd());
     found |= _mm512_mask_cmp_pd_mask(overlap, d2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
   }
   for (int p = 0; p < count; ++p) out[p] = found >> p & 1;

@@ -6,22 +6,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "swarmtrack/pose_diagnostics.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
-
-namespace {
-const char* dof_name(int d) {
-  static const char* names[kDof] = {
-      "pelvis rotation x", "pelvis rotation y", "pelvis rotation z", "pelvis x", "pelvis y", "pelvis z",
-      "left hip x", "left hip y", "left hip z", "left knee", "right hip x", "right hip y", "right hip z",
-      "right knee", "left clavicle x", "left clavicle y", "left shoulder x", "left shoulder y",
-      "left shoulder z", "left elbow", "right clavicle x", "right clavicle y", "right shoulder x",
-      "right shoulder y", "right shoulder z", "right elbow", "thorax y", "thorax z", "head x", "head y",
-      "head z"};
-  return names[d];
-}
-}  // namespace
 
 void MotionPrior::validate() const {
   for (int d = 0; d < kDof; ++d)
@@ -44,22 +32,11 @@ Tracker::~Tracker() = default;
 
 void Tracker::initialise(const RowMatrixXd& poses) {
   if (poses.rows() < 1 || poses.cols() != kDof) throw std::invalid_argument("initial pose: expected (1, 31) or (N, 31)");
-  const PoseParameters& p = model_.pose_parameters();
-  Workspace ws;
   for (Eigen::Index i = 0; i < poses.rows(); ++i) {
-    for (int d = 0; d < kDof; ++d) {
-      const double v = poses(i, d);
-      if (!std::isfinite(v) || v < p.lower[d] || v > p.upper[d]) {
-        std::ostringstream m;
-        m << "initial pose" << (poses.rows() > 1 ? " " + std::to_string(i) : "") << ": DOF " << d << " ("
-          << dof_name(d) << ") = " << v << " is outside its limits [" << p.lower[d] << ", " << p.upper[d] << "]";
-        throw std::invalid_argument(m.str());
-      }
-    }
-    forward_kinematics(model_, poses.row(i).data(), ws);
-    if (self_intersecting(model_, ws))
+    const std::string why = describe_hard_prior_failure(model_, poses.row(i).data());
+    if (!why.empty())
       throw std::invalid_argument("initial pose" + (poses.rows() > 1 ? " " + std::to_string(i) : std::string()) +
-                                  ": limbs intersect each other");
+                                  " fails the hard prior: " + why);
   }
   RowMatrixXd particles(particle_count(), kDof);
   for (int i = 0; i < particle_count(); ++i) particles.row(i) = poses.row(i % poses.rows());

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "swarmtrack/body_model.hpp"
+#include "swarmtrack/pose_diagnostics.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 using namespace swarmtrack;
@@ -185,6 +186,50 @@ TEST(BodyModel, RejectsBadShape) {
   PoseParameters p = PoseParameters::default_limits();
   p.lower[4] = p.upper[4] + 1;
   EXPECT_THROW(BodyModel(BodyShape::default_adult(), p), std::invalid_argument);
+  EXPECT_THROW(BodyModel(BodyShape::default_adult(), PoseParameters::default_limits(), -1), std::invalid_argument);
+}
+
+TEST(BodyModel, UnusedLengthsNeedOnlyBeFinite) {
+  BodyShape s = BodyShape::default_adult();
+  for (int k : {4, 8, 12, 16}) s.lengths[k] = k == 8 ? -3 : 0;  // feet and hands: not in the chain
+  EXPECT_NO_THROW(BodyModel(s, PoseParameters::default_limits()));
+  s.lengths[12] = INFINITY;
+  EXPECT_THROW(BodyModel(s, PoseParameters::default_limits()), std::invalid_argument);
+  s = BodyShape::default_adult();
+  s.lengths[17] = 0;  // the head's length is used
+  try {
+    BodyModel(s, PoseParameters::default_limits());
+    FAIL() << "L[17] = 0 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "length L[17] = 0 must be finite and positive");
+  }
+}
+
+TEST(BodyModel, ToleranceInLanesIsTheScalarTestAndTheReportedDepths) {
+  std::mt19937_64 rng(29);
+  const BodyModel exact = BodyModel::default_model();
+  for (double tol : {0.0, 12.5}) {
+    const BodyModel m(exact.shape(), exact.pose_parameters(), tol);
+    std::vector<Workspace> ws(256);
+    for (auto& w : ws) forward_kinematics(m, random_pose(m, rng).data(), w);
+    std::vector<char> scalar(ws.size());
+    for (std::size_t i = 0; i < ws.size(); i += 16) {
+      bool out[16];
+      self_intersecting_lanes(m, ws.data() + i, 16, out);
+      for (int k = 0; k < 16; ++k) {
+        scalar[i + k] = self_intersecting(m, ws[i + k]);
+        ASSERT_EQ(out[k], static_cast<bool>(scalar[i + k])) << "tolerance " << tol << ", pose " << i + k;
+      }
+    }
+    int loosened = 0;
+    for (std::size_t i = 0; i < ws.size(); ++i) {
+      const auto found = limb_penetrations(m, ws[i]);
+      EXPECT_EQ(!found.empty(), static_cast<bool>(scalar[i])) << "pose " << i;
+      for (const auto& p : found) EXPECT_GT(p.depth_mm, tol);
+      loosened += tol > 0 && self_intersecting(exact, ws[i]) && !scalar[i];
+    }
+    if (tol > 0) EXPECT_GT(loosened, 5);  // the tolerance accepts some poses the exact test rejects
+  }
 }
 
 TEST(BodyModel, BatchResultsIndependentOfThreads) {

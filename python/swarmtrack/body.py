@@ -11,6 +11,7 @@ from swarmtrack.errors import FormatError
 
 LIMB_NAMES = tuple(_core.limb_names)
 JOINT_NAMES = tuple(_core.joint_names)
+DOF_NAMES = tuple(_core.dof_names)
 MARKER_NAMES = ("neck", "pelvis", "left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
                 "right_elbow", "right_wrist", "left_hip", "left_knee", "left_ankle", "right_hip",
                 "right_knee", "right_ankle", "head_top")
@@ -20,10 +21,13 @@ N_DOF = 31
 def _batched(method):
     """Accept one pose (31,) as well as a batch (n, 31); a single pose gives a single result."""
     def call(self, poses, *args, **kwargs):
-        arr = np.asarray(poses) if not isinstance(poses, np.ndarray) else poses
-        if arr.ndim == 1:
-            return method(self, arr[None, :], *args, **kwargs)[0]
-        return method(self, arr, *args, **kwargs)
+        try:
+            single = np.ndim(poses) == 1
+        except ValueError:                 # ragged: the core's error names the argument
+            single = False
+        if single:
+            return method(self, np.asarray(poses)[None, :], *args, **kwargs)[0]
+        return method(self, poses, *args, **kwargs)
     call.__name__ = method.__name__
     call.__doc__ = method.__doc__
     return call
@@ -51,11 +55,13 @@ class BodyModel(_core.BodyModel):
         else:
             p = read_numbers(pose_params_txt, 93, "numbers (31 std, 31 min, 31 max)")
             motion_std, lower, upper = p[:31], p[31:62], p[62:]
-            bad = np.flatnonzero(lower > upper)
-            if len(bad):
-                raise FormatError(pose_params_txt, f"DOF {bad[0]}: min {lower[bad[0]]} > max {upper[bad[0]]}")
-            if np.any(motion_std < 0):
-                raise FormatError(pose_params_txt, f"DOF {int(np.flatnonzero(motion_std < 0)[0])}: negative std")
+            for d in range(N_DOF):
+                if lower[d] > upper[d]:
+                    raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): min {lower[d]:g} (item {32 + d}) > "
+                                                       f"max {upper[d]:g} (item {63 + d}); need min <= max")
+                if motion_std[d] < 0:
+                    raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} (item {d + 1}) "
+                                                       "is negative; need std >= 0")
         try:
             return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)
         except ValueError as exc:
@@ -68,6 +74,11 @@ class BodyModel(_core.BodyModel):
         write_atomically(folder / "PoseParameters.txt",
                          format_rows(self.motion_std) + format_rows(self.lower) + format_rows(self.upper))
 
+    def with_self_intersection_tolerance(self, mm) -> "BodyModel":
+        """This model with a hard prior that lets limbs interpenetrate by up to mm (real limbs touch)."""
+        return type(self)(self.limbs, self.lengths, self.motion_std, self.lower, self.upper,
+                          self_intersection_tolerance_mm=float(mm))
+
     @staticmethod
     def default_pose() -> np.ndarray:
         """Standing upright at the world origin, facing +x, arms hanging (31,)."""
@@ -79,10 +90,13 @@ class BodyModel(_core.BodyModel):
     within_limits = _batched(_core.BodyModel.within_limits)
     self_intersecting = _batched(_core.BodyModel.self_intersecting)
     is_valid = _batched(_core.BodyModel.is_valid)
+    pair_depths = _batched(_core.BodyModel.pair_depths)
 
     def __repr__(self):
         height = self.lengths[[3, 2, 0]].sum() + self.lengths[17]
-        return f"BodyModel(31 DOF, 10 limbs, standing height about {height:.0f} mm)"
+        tolerance = self.self_intersection_tolerance_mm
+        extra = f", self-intersection tolerance {tolerance:g} mm" if tolerance else ""
+        return f"BodyModel(31 DOF, 10 limbs, standing height about {height:.0f} mm{extra})"
 
 
 def read_poses(path) -> np.ndarray:

@@ -311,20 +311,27 @@ def _progress_bar(enabled, total, initial, desc):
 
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
                    likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
-                   **options) -> dict:
+                   self_intersection_tolerance_mm=0.0, fix_initial=False, **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
     threads (0: all cores); frames: None, N or (start, stop); preset: "default" or "paper"
     (swarmtrack.presets); options: more tracker options, on top of the preset's (st.make_tracker);
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
-    configuration (default the sequence's name). An out_dir holding a finished run of the same configuration
+    configuration (default the sequence's name); self_intersection_tolerance_mm: how deep limbs may
+    interpenetrate (swarmtrack.hard_prior); fix_initial: start from the nearest valid pose when the start
+    pose fails the hard prior (result["initial_fix"] says by how much it moved). An out_dir holding a finished run of the same configuration
     returns that result; one holding a partial run resumes it (see the module's notes).
     """
     import swarmtrack as st
+    from swarmtrack.hard_prior import start_pose
     algorithm = check_algorithm(algorithm)
     start, stop = frame_range(seq, frames)
     config = make_config(seq, algorithm, seed, budget, (start, stop), options, likelihood_options, dataset, preset)
+    hard = {k: v for k, v in (("self_intersection_tolerance_mm", float(self_intersection_tolerance_mm)),
+                              ("fix_initial", bool(fix_initial))) if v}
+    if hard:                       # only when set: earlier result folders keep their configuration
+        config["hard_prior"] = hard
     done = []
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
@@ -345,10 +352,14 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
         raise ValueError(f"sequence {seq.name!r}: no motion prior (training data) to track with")
 
     lik_opts = st.LikelihoodOptions(**{**(likelihood_options or {}), "threads": int(threads)})
-    lik = st.Likelihood(seq.body, seq.cameras, lik_opts)
+    body = seq.body.with_self_intersection_tolerance(self_intersection_tolerance_mm) \
+        if self_intersection_tolerance_mm else seq.body
+    pose, initial_fix = start_pose(body, initial_pose(seq, start), fix=fix_initial,
+                                   what=f"the start pose (frame {start}) of {seq.name!r}")
+    lik = st.Likelihood(body, seq.cameras, lik_opts)
     tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=preset, seed=int(seed), budget=int(budget),
                               **options)
-    tracker.initialise(np.ascontiguousarray(initial_pose(seq, start)))
+    tracker.initialise(pose)
 
     log = _Log(out / PROGRESS_FILE, config, done) if out is not None else None
     records = list(done)
@@ -383,7 +394,8 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
             log.close()
     result = summarise(config, records, {"threads": int(threads), "tracker_options": repr(tracker.options),
                                          "wall_seconds": time.perf_counter() - wall, "machine": _machine(),
-                                         "resumed_from_frame": start + len(done) if done else None})
+                                         "resumed_from_frame": start + len(done) if done else None,
+                                         "initial_fix": initial_fix})
     if out is not None:
         write_result_dir(out, result, seq, plots=plots, exports=exports)
     return result

@@ -31,6 +31,7 @@ enum JointIndex : int {
 
 const std::array<std::string, kLimbs>& limb_names();
 const std::array<std::string, kJoints>& joint_names();
+const std::array<std::string, kDof>& dof_names();  // "pelvis rotation x", ..., "head z"
 
 // One truncated elliptical cone: radius at z = 0 and at z = length, and the cross-section scales.
 struct LimbShape {
@@ -54,8 +55,10 @@ struct PoseParameters {
 
 class BodyModel {
  public:
-  // Throws std::invalid_argument naming the offending value.
-  BodyModel(const BodyShape& shape, const PoseParameters& params);
+  // Throws std::invalid_argument naming the offending value. self_intersection_tolerance_mm: how deep
+  // two limbs may interpenetrate before the hard prior rejects the pose (real people's limbs touch;
+  // 0, the default, rejects any interpenetration of the inscribed cones).
+  BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm = 0);
   static BodyModel default_model();
   static PoseVector default_pose();  // standing upright at the origin, arms hanging
 
@@ -69,6 +72,12 @@ class BodyModel {
     const LimbShape& l = shape_.limbs[limb];
     return std::min(l.x_scale, l.y_scale) * (l.bottom_radius + t * (l.top_radius - l.bottom_radius));
   }
+  double self_intersection_tolerance() const { return tolerance_; }
+  // The distance below which the axes of limbs a and b count as intersecting, at axis fractions s, t:
+  // the sum of their inscribed radii less the tolerance (inline: the self-intersection test's inner loop).
+  double reach(int a, double s, int b, double t) const {
+    return std::max(inner_radius(a, s) + inner_radius(b, t) - tolerance_, 0.0);
+  }
   bool adjacent(int a, int b) const { return adjacent_[a][b]; }
   // The non-adjacent limb pairs the self-intersection test checks.
   const std::vector<std::pair<int, int>>& tested_pairs() const { return tested_pairs_; }
@@ -76,6 +85,7 @@ class BodyModel {
  private:
   BodyShape shape_;
   PoseParameters params_;
+  double tolerance_ = 0;
   std::array<double, kLimbs> cone_length_{};
   std::array<std::array<bool, kLimbs>, kLimbs> adjacent_{};
   std::vector<std::pair<int, int>> tested_pairs_;

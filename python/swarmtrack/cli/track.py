@@ -8,7 +8,7 @@ from swarmtrack.cli import UserError
 from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
-            "preset": "default",
+            "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
             "video": False, "plots": True, "quiet": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
 
@@ -49,6 +49,11 @@ def add_parser(sub):
                    help="also write overlay.mp4: the tracked model on the (up to 4) views")
     p.add_argument("--no-plots", dest="plots", action="store_false", default=None,
                    help="skip error.png and likelihood.png")
+    p.add_argument("--fix-initial", action="store_true", default=None,
+                   help="when the start pose fails the hard prior (joint limits, self-intersection), start from "
+                        "the nearest valid pose instead, and say how far its markers moved")
+    p.add_argument("--self-intersection-tolerance", type=float, metavar="MM",
+                   help="let limbs interpenetrate by up to MM mm (real limbs touch; default 0: not at all)")
     O.add_dataset_options(p)
     return p
 
@@ -70,13 +75,22 @@ def run(args):
     load_options = O.load_options(s)
     O.check_dataset(args.dataset, load_options)
     quiet = bool(s["quiet"])
+    tolerance = float(s["self_intersection_tolerance"])
+    if not tolerance >= 0:
+        raise UserError(f"--self-intersection-tolerance: expected mm >= 0, got {tolerance:g}")
 
     start = time.perf_counter()
     seq = dataspec.open_dataset(args.dataset, load_options)
     result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
+                            self_intersection_tolerance_mm=tolerance, fix_initial=bool(s["fix_initial"]),
                             **tracker_options)
+    fix = result.get("initial_fix")
+    if fix and not quiet:
+        clamped = f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, " if fix["dofs_clamped"] else ""
+        print(f"--fix-initial: {clamped}{fix['steps']} steps apart; the 15 markers moved by "
+              f"{fix['moved_mm_mean']:.1f} mm on average, {fix['moved_mm_max']:.1f} mm at most", file=sys.stdout)
     if s["video"]:
         from swarmtrack import overlay
         from swarmtrack.tracking import poses_of
