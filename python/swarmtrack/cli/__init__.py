@@ -10,7 +10,7 @@ import sys
 
 from swarmtrack.errors import FormatError
 
-SUBCOMMANDS = ("synth", "track", "compare", "demo", "bench")
+SUBCOMMANDS = ("synth", "check", "track", "compare", "demo", "bench")
 
 
 class UserError(Exception):
