@@ -25,6 +25,7 @@ from swarmtrack.textfiles import write_atomically
 
 LOST_MM = 100.0          # a frame over this error counts as off the subject
 LOST_RUN = 10            # this many such frames in a row: the tracker lost the subject
+START_SLACK = 30         # frames a sequence may skip at its start to begin at a valid true pose
 SUITE_VERSION = 1
 
 
@@ -94,13 +95,22 @@ def prepare(spec: SuiteSequence, root, frames) -> Path:
     stamp_file = folder / "suite.json"
     if stamp_file.is_file() and json.loads(stamp_file.read_text()) == stamp:
         return folder
-    seq = spec.make(frames)
+    seq, start = spec.make(frames), 0
+    if not seq.body.is_valid(np.ascontiguousarray(seq.ground_truth.poses[:1]))[0]:
+        # The tracker starts from the first frame's true pose, so begin at the first frame whose true pose
+        # passes the hard prior (a generated motion may begin with limbs touching).
+        seq = spec.make(frames + START_SLACK)
+        valid = np.flatnonzero(seq.body.is_valid(np.ascontiguousarray(seq.ground_truth.poses[:START_SLACK + 1])))
+        if not len(valid):
+            raise ValueError(f"suite sequence {spec.name}: no valid true pose in its first {START_SLACK + 1} frames")
+        start = int(valid[0])
+    seq.initial_pose = seq.ground_truth.poses[start].copy()
     # PoseParameters.txt carries the training motion's std: the only motion prior a tracker gets.
     b = seq.body
     seq.body = BodyModel(b.limbs, b.lengths, seq.motion_prior.std, b.lower, b.upper)
     tmp = folder.with_name(folder.name + ".partial")
     shutil.rmtree(tmp, ignore_errors=True)
-    export_brown(seq, tmp)
+    export_brown(seq, tmp, frames=range(start, start + frames))
     write_atomically(tmp / "suite.json", json.dumps(stamp) + "\n")
     shutil.rmtree(folder, ignore_errors=True)
     tmp.rename(folder)
@@ -188,7 +198,7 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
 
 def summarise(cells, extra_rows=None) -> list:
     """One row per (sequence, tracker): mean and std over seeds of the run means, frames over 100 mm, the
-    longest lost run over seeds. extra_rows: more cells {(sequence, name, seed): cell} (e.g. bodytrack)."""
+    longest run of frames over 100 mm and how many seeds lost the subject (such a run of LOST_RUN frames). extra_rows: more cells {(sequence, name, seed): cell} (e.g. bodytrack)."""
     groups = {}
     for (name, algorithm, seed), cell in {**cells, **(extra_rows or {})}.items():
         groups.setdefault((name, algorithm), []).append(cell)
@@ -199,6 +209,7 @@ def summarise(cells, extra_rows=None) -> list:
                      "std_mm": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
                      "over_100mm": float(np.mean([c["over_100mm"] for c in group])),
                      "lost_run": int(max(c["lost_run"] for c in group)),
+                     "seeds_lost": int(sum(c["lost_run"] >= LOST_RUN for c in group)),
                      "fps": float(np.mean([len(c["errors_mm"]) / c["tracker_seconds"] for c in group
                                            if c.get("tracker_seconds")] or [np.nan]))})
     return rows
