@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "swarmtrack/simd.hpp"
-#include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
 namespace {
@@ -16,6 +15,10 @@ SWARMTRACK_CLONES void clamp_and_move(const double* vmax, double* v, double* x) 
     v[d] = std::min(vmax[d], std::max(-vmax[d], v[d]));
     x[d] += v[d];
   }
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 }  // namespace
 
@@ -35,168 +38,169 @@ void SwarmOptions::validate() const {
   if (min_iterations < 1) throw std::invalid_argument("min_iterations must be >= 1");
 }
 
+// One frame of Algorithm 1: the swarm (positions x, velocities v, personal bests and their scores) and
+// the steps that change it, each over one particle or one block of them. A step writes only the
+// particles it is given and its thread's Local, so the schedule may run it on any thread.
+class SwarmTracker::Frame {
+  static_assert(SwarmSchedule::kBlock <= kScoreBlock, "the schedule's blocks go to hard_prior_block");
+
+ public:
+  // One thread's counts (summed at the end) and scratch, on cache lines of their own.
+  struct alignas(64) Local {
+    long computed = 0;
+    double likelihood_seconds = 0;
+    std::vector<int> valid_particles;  // listed for the replacements
+    std::vector<double> best_so_far;   // the global best after each iteration, the same on every thread
+    Workspace ws;
+  };
+
+  Frame(SwarmTracker& tracker, const PoseVector& shift)
+      : t_(tracker),
+        shift_(shift),
+        vmax_(tracker.swarm_.clamp_fraction * tracker.prior_.max_abs_diff),
+        frame_(static_cast<std::uint32_t>(tracker.frame_)) {
+    const int n = tracker.swarm_.particles;
+    x.resize(n, kDof), v.setZero(n, kDof), pbest.resize(n, kDof), f.resize(n), fp.resize(n);
+    valid.resize(static_cast<std::size_t>(n)), slot_.resize(static_cast<std::size_t>(n));
+    t_.posed_.resize(static_cast<std::size_t>(n));
+  }
+
+  // x^{i,0} ~ N(p^i_{t-1} + shift, P_0).
+  const double* start_particle(int i) {
+    constexpr int kNoiseBlocks = CounterRng::blocks_for(kDof);
+    double noise[4 * kNoiseBlocks];
+    t_.rng_.normal_blocks(frame_, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
+    double* xi = x.row(i).data();
+    for (int d = 0; d < kDof; ++d) xi[d] = t_.pbest_(i, d) + shift_[d] + t_.p0_[d] * noise[d];
+    return xi;
+  }
+
+  // The strategy's velocity rule (r: the particle's random numbers), clamped, then x += v.
+  const double* move(int i, const double* r, const double* gbest) {
+    double* xi = x.row(i).data();
+    double* vi = v.row(i).data();
+    t_.update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
+    clamp_and_move(vmax_.data(), vi, xi);
+    return xi;
+  }
+
+  // The hard prior of particles [b, e) at q; the valid ones' kinematics go to posed_[slot_[i]].
+  void check_hard_prior(const double* const* q, int b, int e, Local& mine) {
+    const std::size_t first = static_cast<std::size_t>(b);
+    mine.likelihood_seconds += t_.hard_prior_block(q, e - b, &valid[first], &t_.posed_[first], &slot_[first]);
+    for (int i = b; i < e; ++i) slot_[i] += b;
+  }
+
+  // The likelihood of the valid particles of [b, e), on the kinematics their hard prior left, and
+  // their personal bests (a valid particle stays as it is).
+  void score(int b, int e, int it, Local& mine) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = b; i < e; ++i)
+      if (valid[i]) f[i] = t_.likelihood_->evaluate_posed(t_.posed_[static_cast<std::size_t>(slot_[i])]);
+    mine.likelihood_seconds += seconds_since(t0);
+    for (int i = b; i < e; ++i)
+      if (valid[i]) update_personal_best(i, it), ++mine.computed;
+  }
+
+  void list_valid(std::vector<int>& out) const {
+    out.clear();
+    for (int i = 0; i < static_cast<int>(valid.size()); ++i)
+      if (valid[i]) out.push_back(i);
+  }
+
+  // An invalid particle becomes a copy of a randomly chosen valid one (with its likelihood: the same
+  // pose on the same frame, bit for bit); with none valid, its personal best (at it = 0 last frame's,
+  // scored now). mine.valid_particles lists the valid ones, whose rows do not change here.
+  void replace_invalid(int i, int it, Local& mine) {
+    if (valid[i]) return;
+    const std::vector<int>& good = mine.valid_particles;
+    if (!good.empty()) {
+      const double u = t_.rng_.uniform(frame_, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(it), Stream::kReplace);
+      const int j = good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))];
+      x.row(i) = x.row(j);
+      f[i] = f[j];
+    } else if (it > 0) {
+      x.row(i) = pbest.row(i);
+      f[i] = fp[i];
+    } else {
+      x.row(i) = t_.pbest_.row(i);
+      const auto t0 = std::chrono::steady_clock::now();
+      f[i] = t_.likelihood_->evaluate_one(x.row(i).data(), mine.ws);
+      mine.likelihood_seconds += seconds_since(t0);
+      ++mine.computed;
+    }
+    update_personal_best(i, it);
+  }
+
+  // Early stop: the global best improved by less than stop_tolerance over the last stop_patience
+  // iterations (never before min_iterations).
+  bool should_stop(const std::vector<double>& best_so_far) const {
+    const SwarmOptions& o = t_.swarm_;
+    const int done = static_cast<int>(best_so_far.size());
+    return o.early_stop && done >= o.min_iterations && done > o.stop_patience &&
+           best_so_far[done - 1] - best_so_far[done - 1 - o.stop_patience] < o.stop_tolerance;
+  }
+
+  RowMatrixXd x, v, pbest;
+  Eigen::VectorXd f, fp;  // the likelihood of x and of pbest
+  std::vector<char> valid;
+
+ private:
+  // At it = 0 reset to the start, scored on this frame; later the better of the two.
+  void update_personal_best(int i, int it) {
+    if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
+  }
+
+  SwarmTracker& t_;
+  const PoseVector shift_, vmax_;
+  const std::uint32_t frame_;
+  std::vector<int> slot_;  // a valid particle's kinematics are posed_[slot_[i]]
+};
+
 SwarmTracker::SwarmTracker(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const SwarmOptions& options)
-    : Tracker(std::move(likelihood), prior, options.common), swarm_(options), claims_(likelihood_->pool().size()) {
+    : Tracker(std::move(likelihood), prior, options.common), swarm_(options), schedule_(likelihood_->pool()) {
   options.validate();
   p0_ = options.p0_scale * prior_.max_abs_diff;
 }
 
+// Algorithm 1 for one frame. It runs on every thread of the schedule at once: each step goes over the
+// whole swarm, each thread doing its share (swarm_schedule.hpp), so it reads as the serial algorithm.
 void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
-  const int n = swarm_.particles, M = swarm_.max_iterations();
-  constexpr int kNoiseBlocks = CounterRng::blocks_for(kDof);
-  const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
-  const PoseVector vmax = swarm_.clamp_fraction * prior_.max_abs_diff;
-  ThreadPool& pool = likelihood_->pool();
-  const int T = pool.size();
-  RowMatrixXd x(n, kDof), v = RowMatrixXd::Zero(n, kDof), pbest(n, kDof);
-  Eigen::VectorXd fp(n), f(n);
-  std::vector<char> valid(n);
-  std::vector<int> slot(n);  // a valid particle's kinematics are posed_[slot[i]]
-  // Per thread: its counts (a cache line of their own: they change during the moves, while the others
-  // read the global best's pose) and, after each iteration, the best personal best of its share
-  // [w n / T, (w + 1) n / T) (the first, as maxCoeff's), which the global best is chosen from.
-  struct alignas(64) ShareResult {
-    long computed = 0;
-    double likelihood_seconds = 0;
-    alignas(64) double value = 0;
-    int index = -1;
-    double pose[kDof];
-  };
-  std::vector<ShareResult> result(static_cast<std::size_t>(T));
+  const int M = swarm_.max_iterations();
+  Frame swarm(*this, shift);
+  std::vector<Frame::Local> local(static_cast<std::size_t>(schedule_.threads()));
   int iterations = 0;
-  ahead_.resize(static_cast<std::size_t>(2 * n * kVelocityRandoms));
-  drawn_for_.assign(static_cast<std::size_t>(2 * n), -1);
-  posed_.resize(static_cast<std::size_t>(n));
-  // One team for the frame: each iteration every thread moves, checks and scores its own share (then
-  // scores what is left of the others' last blocks), they meet, each replaces the invalid particles of
-  // its own share and finds its share's best, and they meet again. Two spin barriers an iteration
-  // instead of a batch over the pool and a serial step on the calling thread.
-  pool.run_team([&](ThreadPool::Team& team, int w) {
-    const int lo = w * n / T, hi = (w + 1) * n / T;
-    ShareResult& mine = result[static_cast<std::size_t>(w)];
-    std::vector<int> good;
-    good.reserve(static_cast<std::size_t>(n));
-    std::vector<double> best_so_far;  // the global best after each iteration, the same on every thread
+  // Iteration it moves by the velocity rule of iteration it - 1.
+  auto draw = [this](int it, int i, double* r) { draw_velocity_randoms(it - 1, i, r); };
+  schedule_.run(swarm_.particles, M, kVelocityRandoms, draw, [&](SwarmSchedule::Thread& team) {
+    Frame::Local& mine = local[static_cast<std::size_t>(team.index())];
     const double* gbest = nullptr;
-    Workspace ws;
-    double randoms[kVelocityRandoms];
-    // Personal bests: at it = 0 reset to the starts, scored on this frame; later the better of the two.
-    auto improve = [&](int i, int it) {
-      if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
-    };
-    // The likelihood of the valid particles of [b, e), on the kinematics their hard prior left in posed_.
-    auto score = [&](int b, int e, int it) {
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int i = b; i < e; ++i)
-        if (valid[i]) f[i] = likelihood_->evaluate_posed(posed_[static_cast<std::size_t>(slot[i])]);
-      mine.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      for (int i = b; i < e; ++i)
-        if (valid[i]) improve(i, it);
-    };
     for (int it = 0; it < M; ++it) {
-      // This thread's share moves (it = 0: x^{i,0} ~ N(p^i_{t-1} + shift, P_0); then the velocity rule,
-      // clamped), is checked against the hard prior in blocks as wide as its vector lanes and, where
-      // valid, scored (a valid particle stays as it is, so its personal best follows at once). The last
-      // block is scored only after its hard prior, through the claims: this thread from the front, the
-      // others from the back once done with theirs, so that the threads end together.
-      const int tail = std::max(lo, hi - kScoreBlock);
-      for (int b = lo; b < hi;) {
-        const int e = b < tail ? std::min(tail, b + kScoreBlock) : hi;
-        const double* moved[kScoreBlock];
-        for (int i = b; i < e; ++i) {
-          double* xi = x.row(i).data();
-          if (it == 0) {
-            double noise[4 * kNoiseBlocks];
-            rng_.normal_blocks(frame, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
-            for (int d = 0; d < kDof; ++d) xi[d] = pbest_(i, d) + shift[d] + p0_[d] * noise[d];
-          } else {
-            const std::size_t k = static_cast<std::size_t>((it % 2) * n + i);
-            const double* r = &ahead_[k * kVelocityRandoms];
-            if (drawn_for_[k] != it) draw_velocity_randoms(it - 1, i, randoms), r = randoms;
-            double* vi = v.row(i).data();
-            update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
-            clamp_and_move(vmax.data(), vi, xi);
-          }
-          moved[i - b] = xi;
-        }
-        mine.likelihood_seconds += hard_prior_block(moved, e - b, valid.data() + b, &posed_[static_cast<std::size_t>(b)],
-                                                    &slot[static_cast<std::size_t>(b)]);
-        for (int i = b; i < e; ++i) slot[i] += b;
-        if (e <= tail) score(b, e, it);
-        b = e;
-      }
-      claims_.open(w, static_cast<std::uint32_t>(it), static_cast<std::size_t>(n), static_cast<std::size_t>(tail));
-      std::size_t begin, end;
-      while (claims_.claim(static_cast<std::uint32_t>(it), w, kScoreBlock, true, begin, end))
-        score(static_cast<int>(begin), static_cast<int>(end), it);
-      // While the others finish (at both barriers), draw the next iteration's random numbers of this
-      // share's first particles (the ones this thread will move first).
-      int ahead = lo;
-      auto draw_ahead = [&] {
-        if (it + 1 >= M || ahead >= hi) return false;
-        const std::size_t k = static_cast<std::size_t>(((it + 1) % 2) * n + ahead);
-        draw_velocity_randoms(it, ahead, &ahead_[k * kVelocityRandoms]);
-        drawn_for_[k] = it + 1;
-        ++ahead;
-        return true;
-      };
-      team.sync(draw_ahead);
-      // What all particles share in the next iteration's velocity rule (read only in the moves above).
-      if (w == 0 && it + 1 < M) prepare_velocity(it);
-      // Invalid particles become copies of randomly chosen valid ones (with their likelihood: the same
-      // pose on the same frame, bit for bit); with none valid, their personal best (at it = 0 last
-      // frame's, scored now). Valid rows do not change here, so any thread may read them.
-      good.clear();
-      for (int i = 0; i < n; ++i)
-        if (valid[i]) good.push_back(i);
-      for (int i = lo; i < hi; ++i) {
-        if (valid[i]) {
-          ++mine.computed;
-          continue;
-        }
-        if (!good.empty()) {
-          const double u = rng_.uniform(frame, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(it), Stream::kReplace);
-          const int j = good[std::min<std::size_t>(good.size() - 1, static_cast<std::size_t>(u * good.size()))];
-          x.row(i) = x.row(j);
-          f[i] = f[j];
-        } else if (it > 0) {
-          x.row(i) = pbest.row(i);
-          f[i] = fp[i];
-        } else {
-          x.row(i) = pbest_.row(i);
-          const auto t0 = std::chrono::steady_clock::now();
-          f[i] = likelihood_->evaluate_one(x.row(i).data(), ws);
-          mine.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          ++mine.computed;
-        }
-        improve(i, it);
-      }
-      mine.index = -1;
-      for (int i = lo; i < hi; ++i)
-        if (mine.index < 0 || fp[i] > mine.value) mine.index = i, mine.value = fp[i];
-      if (mine.index >= 0) std::copy_n(pbest.row(mine.index).data(), kDof, mine.pose);
-      team.sync(draw_ahead);
-      // The global best: the first share's on a tie, so the first particle's, as maxCoeff.
-      const ShareResult* top = nullptr;
-      for (const ShareResult& r : result)
-        if (r.index >= 0 && (!top || r.value > top->value)) top = &r;
-      best_so_far.push_back(top->value);
-      if (w == 0) out.best_per_iteration.push_back(top->value), iterations = it + 1;
-      const int done = it + 1;
-      if (swarm_.early_stop && done >= swarm_.min_iterations && done > swarm_.stop_patience &&
-          best_so_far[done - 1] - best_so_far[done - 1 - swarm_.stop_patience] < swarm_.stop_tolerance)
-        break;
-      gbest = top->pose;  // rewritten only after the next iteration's moves
+      // Every particle starts or moves, is checked against the hard prior and, if valid, scored.
+      team.move_and_score(
+          it, [&](int i) { return it == 0 ? swarm.start_particle(i) : swarm.move(i, team.randoms(i), gbest); },
+          [&](const double* const* q, int b, int e) { swarm.check_hard_prior(q, b, e, mine); },
+          [&](int b, int e) { swarm.score(b, e, it, mine); });
+      // What all particles share in the next iteration's velocity rule.
+      if (it + 1 < M) team.once([&] { prepare_velocity(it); });
+      swarm.list_valid(mine.valid_particles);
+      team.for_share([&](int i) { swarm.replace_invalid(i, it, mine); });
+      // The global best (the personal bests follow each score and replacement).
+      const SwarmSchedule::Best& best = team.best(swarm.fp, swarm.pbest);
+      mine.best_so_far.push_back(best.value);
+      if (team.index() == 0) out.best_per_iteration.push_back(best.value), iterations = it + 1;
+      if (swarm.should_stop(mine.best_so_far)) break;
+      gbest = best.pose;
     }
   });
   out.iterations = iterations;
-  out.evaluations += static_cast<long>(n) * iterations;
-  for (const ShareResult& r : result)
-    out.computed_evaluations += r.computed, out.likelihood_seconds += r.likelihood_seconds / T;
-  pbest_ = pbest;
-  out.particles = pbest;
-  out.log_likelihoods = fp;
-  normalise(fp, 1.0, out.weights);  // pi_i = f(p_i) / sum_j f(p_j)
+  out.evaluations += static_cast<long>(swarm_.particles) * iterations;
+  for (const Frame::Local& l : local)
+    out.computed_evaluations += l.computed, out.likelihood_seconds += l.likelihood_seconds / schedule_.threads();
+  pbest_ = swarm.pbest;
+  out.particles = swarm.pbest;
+  out.log_likelihoods = swarm.fp;
+  normalise(swarm.fp, 1.0, out.weights);  // pi_i = f(p_i) / sum_j f(p_j)
 }
 
 }  // namespace swarmtrack

@@ -4,7 +4,7 @@
 // the maximum inter-frame difference, and the output weights the personal bests by their likelihood.
 #pragma once
 
-#include "swarmtrack/thread_pool.hpp"
+#include "swarmtrack/search/swarm_schedule.hpp"
 #include "swarmtrack/tracker.hpp"
 
 namespace swarmtrack {
@@ -48,12 +48,8 @@ class SwarmTracker : public Tracker {
   RowMatrixXd pbest_;
 
  private:
-  Shares claims_;  // the last block of each thread's share of an iteration, open to every thread for scoring
-  // Velocity random numbers drawn ahead: ahead_[(k n + i) kVelocityRandoms ...] holds particle i's for
-  // iteration drawn_for_[k n + i], k = its parity (two, as one iteration's are read while the next's
-  // are drawn).
-  std::vector<double> ahead_;
-  std::vector<int> drawn_for_;
+  class Frame;  // one frame's swarm and Algorithm 1's steps over it (swarm.cpp)
+  SwarmSchedule schedule_;
   std::vector<Workspace> posed_;  // each particle's kinematics, from its hard prior to its likelihood
 };
 
