@@ -25,9 +25,9 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 void SwarmOptions::validate() const {
   common.validate();
   if (particles < 2) throw std::invalid_argument("particles must be >= 2");
-  if (static_cast<std::size_t>(particles) > Shares::kMaxItems)  // the pool's shares index 16-bit items
-    throw std::invalid_argument("particles must be at most " + std::to_string(Shares::kMaxItems) + ", got " +
-                                std::to_string(particles));
+  if (particles > SwarmSchedule::kMaxParticles)
+    throw std::invalid_argument("particles must be at most " + std::to_string(SwarmSchedule::kMaxParticles) +
+                                ", got " + std::to_string(particles));
   if (common.budget < particles)
     throw std::invalid_argument("budget " + std::to_string(common.budget) + " is smaller than one iteration of " +
                                 std::to_string(particles) + " particles");

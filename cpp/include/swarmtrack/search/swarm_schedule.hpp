@@ -23,6 +23,8 @@ namespace swarmtrack {
 
 class SwarmSchedule {
  public:
+  // The most particles a swarm may have: the claims index them in 16 bits.
+  static constexpr int kMaxParticles = static_cast<int>(Shares::kMaxItems);
   // Particles moved and checked together (the hard prior's block, Tracker::kScoreBlock).
   static constexpr int kBlock = 16;
   // Particle i's random numbers for round r into out, keyed by (r, i) only.
@@ -37,8 +39,8 @@ class SwarmSchedule {
 
   explicit SwarmSchedule(ThreadPool& pool);
   int threads() const { return pool_->size(); }
-  // frame(thread) on every thread of the pool at once, for a swarm of n particles and at most `rounds`
-  // rounds, whose moves after round 0 use `width` random numbers per particle from draw.
+  // frame(thread) on every thread of the pool at once, for a swarm of n <= kMaxParticles particles and
+  // at most `rounds` rounds, whose moves after round 0 use `width` random numbers per particle from draw.
   void run(int n, int rounds, int width, Draw draw, const std::function<void(Thread&)>& frame);
 
  private:
