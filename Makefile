@@ -5,7 +5,7 @@ DEBIAN_PACKAGES := libeigen3-dev libopencv-dev libgtest-dev
 BUILD_TOOLS := 'scikit-build-core>=0.10' 'pybind11>=2.12' 'cmake>=3.18' ninja
 JOBS ?= $(shell nproc)
 
-.PHONY: all demo test deps install cpp-test test-sanitize test-tsan pytest bench clean
+.PHONY: all demo test deps install cpp-test test-sanitize test-tsan pytest lint stubs bench clean
 
 all: install
 
@@ -46,7 +46,16 @@ test-tsan: deps
 pytest: install
 	$(PYTHON) -m pytest -q
 
-test: install cpp-test test-sanitize test-tsan pytest
+# ruff with the settings of pyproject.toml (the pre-commit hook runs the same).
+lint: install
+	$(PYTHON) -m ruff check python tests bench
+
+# The type stubs of swarmtrack._core shipped in the wheel, generated from the built module.
+stubs: install
+	$(PYTHON) -m pybind11_stubgen swarmtrack._core -o build/stubs
+	cp build/stubs/swarmtrack/_core.pyi python/swarmtrack/_core.pyi
+
+test: install lint cpp-test test-sanitize test-tsan pytest
 
 demo: install
 	$(PYTHON) -m swarmtrack.cli demo --out demo-out

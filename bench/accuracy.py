@@ -8,7 +8,8 @@
   onestep    one frame's search started at the previous frame's truth (every 3rd frame, seeds 0-1):
              mean-pose and best-pose errors, and how far the best pose's log-likelihood lies above the truth's
 
-  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--noise hard] [--checks budget,occlusion,fig2,onestep] [--out DIR]
+  python bench/accuracy.py [--frames 100] [--seeds 3] [--sequence-seed 0] [--noise hard] \
+[--checks budget,occlusion,fig2,onestep] [--out DIR]
 
 Writes DIR/accuracy.json, DIR/fig2.png and prints Markdown tables. Mean errors are Eq. 9 (mm) over the
 tracked frames, averaged over seeds (± standard deviation over seeds).
@@ -77,6 +78,7 @@ def fig2_check(seq, out_dir, every=5, budget=20000):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     import swarmtrack as st
 
     lik = st.Likelihood(seq.body, seq.cameras)
@@ -148,7 +150,8 @@ def onestep_check(seq, seeds=(0, 1), every=3):
 
 
 def onestep_markdown(rows):
-    lines = ["| one step from the truth | mean-pose error (mm) | best-pose error (mm) | best - truth log-lik | best above truth |",
+    lines = ["| one step from the truth | mean-pose error (mm) | best-pose error (mm) | best - truth log-lik "
+             "| best above truth |",
              "|---|---:|---:|---:|---:|"]
     for label, r in rows.items():
         lines.append(f"| {label} | {r['mean_pose_mm']:.1f} | {r['best_pose_mm']:.1f} | "
@@ -161,7 +164,8 @@ def markdown(rows):
              "|---|---:|---:|---|---:|---:|"]
     for label, r in rows.items():
         mp = f"{r['mean_pose']['mean_mm']:.1f}" if "mean_pose" in r else ""
-        lines.append(f"| {label} | {r['mean_mm']:.1f} | {r['std_mm']:.1f} | {', '.join(f'{x:.1f}' for x in r['per_seed_mm'])}"
+        lines.append(f"| {label} | {r['mean_mm']:.1f} | {r['std_mm']:.1f} | "
+                     f"{', '.join(f'{x:.1f}' for x in r['per_seed_mm'])}"
                      f" | {mp} | {r['seconds_per_run']:.1f} |")
     return "\n".join(lines)
 
@@ -192,7 +196,8 @@ def main():
         print("## Self-occlusion handling in the likelihood\n\n" + markdown(result["occlusion"]) + "\n")
     if "fig2" in checks:
         f = result["fig2"] = fig2_check(seq, out)
-        print(f"## Fig. 2\n\nbest pose found scores above the ground truth in {100 * f['fraction_best_above_truth']:.0f}% "
+        print(f"## Fig. 2\n\nbest pose found scores above the ground truth in "
+              f"{100 * f['fraction_best_above_truth']:.0f}% "
               f"of {len(f['frames'])} frames (mean gap {f['mean_gap']:+.3f}); those poses are "
               f"{f['mean_best_error_mm']:.1f} mm from the truth on average. Plot: {out / 'fig2.png'}\n")
     if "onestep" in checks:

@@ -41,6 +41,20 @@ def bodytrack_cells(binary, out, names, frames, particles, layers=5) -> dict:
     return cells
 
 
+def parse_options(items) -> dict:
+    """["apf:layers=8", ...] -> {"apf": {"layers": 8}}."""
+    from swarmtrack.cli.options import parse_value
+    options = {}
+    for item in items:
+        tracker, _, setting = item.partition(":")
+        key, sep, value = setting.partition("=")
+        if tracker not in suite.TRACKERS or not sep or not key:
+            raise ValueError(f"expected TRACKER:KEY=VALUE with TRACKER one of {', '.join(suite.TRACKERS)}, "
+                             f"got {item!r}")
+        options.setdefault(tracker, {})[key] = parse_value(value)
+    return options
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="suite-out")
@@ -50,19 +64,26 @@ def main(argv=None) -> int:
     ap.add_argument("--preset", default="default", choices=("default", "paper"))
     ap.add_argument("--sequences", help=f"comma-separated (default all: {','.join(suite.BY_NAME)})")
     ap.add_argument("--trackers", default=",".join(suite.TRACKERS))
+    ap.add_argument("--option", action="append", default=[], metavar="TRACKER:KEY=VALUE",
+                    help="a tracker option on top of the preset (repeatable), e.g. apf:layers=8")
     ap.add_argument("--held-out", type=int, default=0, metavar="K",
                     help="make every sequence again with its seed plus K: frames no setting was chosen on")
     ap.add_argument("--bodytrack", help="path of a PARSEC bodytrack binary (its rows are skipped without one)")
     ap.add_argument("--bodytrack-particles", default="200", help="particles per layer of its runs (5 layers)")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    try:
+        options = parse_options(args.option)
+    except ValueError as exc:
+        print(f"accuracy_suite: --option: {exc}", file=sys.stderr)
+        return 2
     names = args.sequences.split(",") if args.sequences else list(suite.BY_NAME)
     data_names = [f"{n}+{args.held_out}" if args.held_out else n for n in names]
     try:
         result = suite.run_suite(out, sequences=names, trackers=args.trackers.split(","), seeds=args.seeds,
-                                 frames=args.frames, budget=args.budget, preset=args.preset,
+                                 frames=args.frames, budget=args.budget, preset=args.preset, options=options,
                                  held_out=args.held_out, progress=lambda s: print(s, flush=True))
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:  # a bad sequence name, option or cell
         print(f"accuracy_suite: {exc}", file=sys.stderr)
         return 2
     extra = {}

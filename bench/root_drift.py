@@ -1,5 +1,6 @@
 """Where a tracker's error comes from on a suite sequence: the likelihood around the true pose when the
-whole body moves along x, y or z, and the tracked pelvis position's error per axis.
+whole body moves along x, y or z, the tracked pelvis position's error per axis, and the error of one
+search step started at the previous frame's true pose (what each frame adds before errors accumulate).
 
   python bench/root_drift.py FOLDER [--tracker apf] [--seeds 3] [--preset default]
 
@@ -42,6 +43,23 @@ def pelvis_errors(seq, lik, tracker, seeds, preset):
     return np.array(errors)
 
 
+def one_step_errors(seq, lik, tracker, preset, every=3):
+    """(15-marker error of one frame's search from the previous true pose, error of that previous pose) per
+    frame t = 2, 2 + every, ..., skipping frames whose previous true pose fails the hard prior."""
+    import swarmtrack as st
+    from swarmtrack.evaluation import marker_error
+    gt, out = seq.ground_truth, []
+    for t in range(2, len(seq), every):
+        tr = st.make_tracker(tracker, lik, seq.motion_prior, preset=preset, seed=t, budget=1000)
+        try:
+            tr.initialise(np.ascontiguousarray(gt.poses[t - 1])[None])
+        except ValueError:
+            continue
+        poses = np.ascontiguousarray([tr.step(seq.observation(t)).mean_pose, gt.poses[t - 1]])
+        out.append(marker_error(seq.body.markers(poses), gt.markers[t]))
+    return np.array(out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("folder")
@@ -61,6 +79,9 @@ def main(argv=None):
     e = pelvis_errors(seq, lik, args.tracker, args.seeds, args.preset)
     print(f"\n{args.tracker.upper()} ({args.preset}, {args.seeds} seeds): pelvis error mean (x, y, z) "
           f"{np.round(e.mean(0), 1).tolist()} mm, mean |error| {np.round(np.abs(e).mean(0), 1).tolist()} mm")
+    one = one_step_errors(seq, lik, args.tracker, args.preset)
+    print(f"one step from the previous true pose: {one[:, 0].mean():.1f} mm (the previous pose itself: "
+          f"{one[:, 1].mean():.1f} mm), {len(one)} frames")
 
 
 if __name__ == "__main__":

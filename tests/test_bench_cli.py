@@ -1,4 +1,5 @@
-"""`swarmtrack bench --json` writes the keys of the contract in docs/design.md#command-line-contract (timings are not asserted)."""
+"""`swarmtrack bench --json` writes the keys of the contract in docs/design.md#command-line-contract
+(timings are not asserted)."""
 import json
 
 from swarmtrack.cli import main

@@ -3,10 +3,9 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import random_poses, random_valid_poses
 from swarmtrack.body import read_poses, write_poses
 from swarmtrack.reference import body as ref
-
-from conftest import random_poses, random_valid_poses
 
 # C++ and NumPy evaluate the same products in a different order: agreement to 1e-9 mm on positions
 # of about 2000 mm (float64 rounding is about 1e-12 relative).
@@ -62,7 +61,8 @@ def test_single_pose_and_dtype_conversion(body):
     q = body.default_pose()
     assert body.markers(q).shape == (15, 3)
     assert body.is_valid(q)
-    np.testing.assert_allclose(body.markers(q.astype(np.float32)[None]), body.markers(q.astype(np.float32).astype(float)[None]))
+    np.testing.assert_allclose(body.markers(q.astype(np.float32)[None]),
+                               body.markers(q.astype(np.float32).astype(float)[None]))
     np.testing.assert_array_equal(body.markers(np.zeros((2, 31), dtype=np.int32)), body.markers(np.zeros((2, 31))))
 
 

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import look_at_camera, random_valid_poses
 from swarmtrack.body import write_poses
 from swarmtrack.datasets import GroundTruth, Sequence, brown
 from swarmtrack.datasets.bmp import encode_grey_bmp, read_bmp, write_grey_bmp
-
-from conftest import look_at_camera, random_valid_poses
 
 W, H, T = 37, 22, 4      # an odd width exercises the row padding
 

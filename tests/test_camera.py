@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
-from swarmtrack.reference import camera as ref
-
 from conftest import look_at_camera, random_valid_poses
+from swarmtrack.reference import camera as ref
 
 
 def _reference(cam, points):

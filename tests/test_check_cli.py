@@ -88,7 +88,8 @@ def test_humaneva_root(tmp_path, body, capsys):
     build_tree(tmp_path, body)
     status, out = _check(capsys, tmp_path, "--json", "--subject", "S1", "--action", "Walking", "--trial", "1")
     report = json.loads(out)
-    assert report["layout"] == "humaneva" and report["n_cameras"] == 3 and report["readable_frames"] == report["n_frames"]
+    assert (report["layout"] == "humaneva" and report["n_cameras"] == 3
+            and report["readable_frames"] == report["n_frames"])
     assert report["ground_truth"]["frames"] == report["n_frames"] and not report["ground_truth"]["poses"]
     assert report["silhouettes"] == "background model" and report["background_frames"] == [3, 3, 3]
     assert status == (0 if report["trackable"] else 2)

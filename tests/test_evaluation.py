@@ -2,10 +2,9 @@
 import numpy as np
 import pytest
 
+from conftest import random_valid_poses
 from swarmtrack import evaluation as ev
 from swarmtrack.datasets import GroundTruth
-
-from conftest import random_valid_poses
 
 
 def test_body_endpoints_give_the_body_markers(body):

@@ -4,7 +4,6 @@ import pytest
 
 import swarmtrack as st
 from swarmtrack.reference import features as ref
-
 from swarmtrack.reference.scene import Scene
 
 

@@ -1,6 +1,7 @@
 """Malformed Brown/PARSEC text files give a clear ValueError naming the file (hypothesis-generated)."""
 import pytest
-from hypothesis import given, settings, strategies as st_h
+from hypothesis import given, settings
+from hypothesis import strategies as st_h
 
 import swarmtrack as st
 from swarmtrack.body import read_poses
@@ -46,7 +47,8 @@ def test_pose_parameters_with_min_above_max(tmp_path, body):
     values = p.read_text().split()
     values[31 + 9], values[62 + 9] = "1", "0"
     p.write_text(" ".join(values))
-    with pytest.raises(st.FormatError, match=r"PoseParameters.txt: DOF 9 \(left knee\): min 1 \(item 41\) > max 0 \(item 72\); need min <= max"):
+    with pytest.raises(st.FormatError, match=r"PoseParameters.txt: DOF 9 \(left knee\): min 1 \(item 41\) "
+                                             r"> max 0 \(item 72\); need min <= max"):
         st.BodyModel.from_brown_files(tmp_path / "BodyShapeParameters.txt", p)
 
 

@@ -7,14 +7,13 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import look_at_camera, random_poses, random_valid_poses
 from swarmtrack import dataspec
+from swarmtrack.body import write_poses
 from swarmtrack.cli import main
 from swarmtrack.datasets import ours
 from swarmtrack.datasets.motion_prior import MotionPrior
 from swarmtrack.hard_prior import diagnose, fix_pose, start_pose
-from swarmtrack.body import write_poses
-
-from conftest import look_at_camera, random_poses, random_valid_poses
 
 TORSO_FOREARM = (0, 6)
 

@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import look_at_camera, random_valid_poses
 from swarmtrack import evaluation as ev
 from swarmtrack.datasets import humaneva, humaneva_index, mocap
 from swarmtrack.datasets.humaneva_sync import merge, read_ofs, write_ofs
-
-from conftest import look_at_camera, random_valid_poses
 
 W, H = 48, 40
 N_VIDEO, N_MOCAP, RATE = 16, 40, 2.0

@@ -10,7 +10,6 @@ import pytest
 import swarmtrack as st
 from swarmtrack.reference import body as ref_body
 from swarmtrack.reference.likelihood import CameraModel, limb_views, log_likelihood
-
 from swarmtrack.reference.scene import Scene
 
 

@@ -62,10 +62,12 @@ def test_looping_clip_resampled_to_a_sequence():
 SKELETON = [  # name, parent, offset (cm)
     ("Hips", None, (0, 0, 0)),
     ("LeftUpLeg", "Hips", (0, 0, -9.0)), ("LeftLeg", "LeftUpLeg", (0, -43, 0)), ("LeftFoot", "LeftLeg", (0, -42, 0)),
-    ("RightUpLeg", "Hips", (0, 0, 9.0)), ("RightLeg", "RightUpLeg", (0, -43, 0)), ("RightFoot", "RightLeg", (0, -42, 0)),
+    ("RightUpLeg", "Hips", (0, 0, 9.0)), ("RightLeg", "RightUpLeg", (0, -43, 0)),
+    ("RightFoot", "RightLeg", (0, -42, 0)),
     ("Neck", "Hips", (0, 51, 0)), ("Head", "Neck", (0, 0, 0)),
     ("LeftArm", "Neck", (0, 0, -18)), ("LeftForeArm", "LeftArm", (0, -29, 0)), ("LeftHand", "LeftForeArm", (0, -26, 0)),
-    ("RightArm", "Neck", (0, 0, 18)), ("RightForeArm", "RightArm", (0, -29, 0)), ("RightHand", "RightForeArm", (0, -26, 0)),
+    ("RightArm", "Neck", (0, 0, 18)), ("RightForeArm", "RightArm", (0, -29, 0)),
+    ("RightHand", "RightForeArm", (0, -26, 0)),
 ]
 END_SITES = {"LeftFoot": (8, -6, 0), "RightFoot": (8, -6, 0), "Head": (0, 22, 0), "LeftHand": (0, -8, 0),
              "RightHand": (0, -8, 0)}

@@ -52,7 +52,8 @@ def test_result_layout(seq, tmp_path, reference):
         assert {"frame", "error_mm", "error_weighted_mm", "iterations", "evaluations", "seconds"} <= set(rec)
         assert rec["has_truth"] and rec["error_weighted_mm"] > 0 and 0 < rec["evaluations"] <= 100
     assert on_disk["mean_error_mm"] == pytest.approx(np.mean([r["error_mm"] for r in on_disk["frames"]]))
-    assert on_disk["mean_error_weighted_mm"] == pytest.approx(np.mean([r["error_weighted_mm"] for r in on_disk["frames"]]))
+    assert on_disk["mean_error_weighted_mm"] == pytest.approx(
+        np.mean([r["error_weighted_mm"] for r in on_disk["frames"]]))
     np.testing.assert_allclose(read_poses(out / "poses.txt"), poses_of(result), rtol=0, atol=1e-12)
     # Writing the folder does not change the numbers, and a second run of the same seed is identical.
     _same_track(result, reference)

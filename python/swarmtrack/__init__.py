@@ -2,13 +2,24 @@
 
 The C++ core (`swarmtrack._core`) does the numeric work; this package is a thin layer over it.
 """
+from swarmtrack import datasets
 from swarmtrack._core import FeatureExtractor, FeatureOptions, Likelihood, LikelihoodOptions, Observation
 from swarmtrack.body import BodyModel
 from swarmtrack.camera import Camera
 from swarmtrack.errors import FormatError
-from swarmtrack.trackers import (APF, APSOPF, PF, PSOPF, ApfOptions, ApsoOptions, Estimate, PfOptions, PsoOptions,
-                                 Tracker, make_tracker)
-from swarmtrack import datasets
+from swarmtrack.trackers import (
+    APF,
+    APSOPF,
+    PF,
+    PSOPF,
+    ApfOptions,
+    ApsoOptions,
+    Estimate,
+    PfOptions,
+    PsoOptions,
+    Tracker,
+    make_tracker,
+)
 
 try:  # one version source: pyproject.toml, through the installed package's metadata
     from importlib.metadata import PackageNotFoundError, version

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from swarmtrack import _core
-from swarmtrack.textfiles import format_rows, read_numbers, write_atomically
 from swarmtrack.errors import FormatError
+from swarmtrack.textfiles import format_rows, read_numbers, write_atomically
 
 LIMB_NAMES = tuple(_core.limb_names)
 JOINT_NAMES = tuple(_core.joint_names)
@@ -60,7 +60,8 @@ class BodyModel(_core.BodyModel):
                     raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): min {lower[d]:g} (item {32 + d}) > "
                                                        f"max {upper[d]:g} (item {63 + d}); need min <= max")
                 if motion_std[d] < 0:
-                    raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} (item {d + 1}) "
+                    raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} "
+                                                       f"(item {d + 1}) "
                                                        "is negative; need std >= 0")
         try:
             return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)

@@ -145,7 +145,8 @@ def check_dataset(spec, load_options=None) -> dict:
                             "--fix-initial starts from the nearest valid pose")
     pelvis = body.joint_centres(start)[0] if start is not None else None
     report["cameras"] = [_camera(cam, c, pelvis) if pelvis is not None else
-                         {"camera": c + 1, "width": cam.width, "height": cam.height} for c, cam in enumerate(seq.cameras)]
+                         {"camera": c + 1, "width": cam.width, "height": cam.height}
+                         for c, cam in enumerate(seq.cameras)]
     outside = [c["camera"] for c in report["cameras"] if c.get("pelvis_inside") is False]
     if outside and len(outside) == len(seq.cameras):
         problems.append("the initial pose's pelvis projects outside every camera's image (calibration in "

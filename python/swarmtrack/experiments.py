@@ -30,9 +30,19 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from swarmtrack import dataspec
-from swarmtrack.tracking import (ALGORITHMS, PROGRESS_FILE, RESULT_FILE, ConfigMismatch, _read_progress,
-                                 check_algorithm, config_differences, load_result, make_config, track_sequence,
-                                 write_result_dir)
+from swarmtrack.tracking import (
+    ALGORITHMS,
+    PROGRESS_FILE,
+    RESULT_FILE,
+    ConfigMismatch,
+    _read_progress,
+    check_algorithm,
+    config_differences,
+    load_result,
+    make_config,
+    track_sequence,
+    write_result_dir,
+)
 
 PAPER_CONFIGURATION = {"budget": 1000, "cameras": 4}
 DEFAULT_BUDGETS = (250, 500, 1000, 2000, 4000)

@@ -194,7 +194,8 @@ def write_report(out_dir, seq, results, robustness=None, budget_curve=None, vide
     images = []
     for alg, r in first.items():
         poses = poses_of(r)
-        images.append([_crop_to_subject(seq, t, cam, overlay.view(seq, t, cam, [(poses[index[t]], overlay.COLOURS[alg])]),
+        images.append([_crop_to_subject(seq, t, cam,
+                                        overlay.view(seq, t, cam, [(poses[index[t]], overlay.COLOURS[alg])]),
                                         poses[index[t]]) for t in shown])
     plots.image_grid(out / "poses.png", images, [a.upper() for a in first], [f"frame {t}" for t in shown],
                      title=f"Tracked poses (colour) and ground truth (black), camera {cam + 1}, around frame {centre}")
@@ -205,6 +206,7 @@ def write_report(out_dir, seq, results, robustness=None, budget_curve=None, vide
         bar = None
         if progress:
             import sys
+
             from tqdm import tqdm
             bar = tqdm(total=len(frames), desc="video", unit="frame", file=sys.stderr, leave=False)
         video_path = out / "overlay.mp4"

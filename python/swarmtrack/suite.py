@@ -88,6 +88,7 @@ def sequence_named(name) -> SuiteSequence:
 def prepare(spec: SuiteSequence, root, frames) -> Path:
     """The sequence's Brown folder under root (made once; a folder of another frame count is remade)."""
     import shutil
+
     from swarmtrack.body import BodyModel
     from swarmtrack.datasets.brown import export_brown
     folder = Path(root) / spec.name
@@ -198,7 +199,8 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
 
 def summarise(cells, extra_rows=None) -> list:
     """One row per (sequence, tracker): mean and std over seeds of the run means, frames over 100 mm, the
-    longest run of frames over 100 mm and how many seeds lost the subject (such a run of LOST_RUN frames). extra_rows: more cells {(sequence, name, seed): cell} (e.g. bodytrack)."""
+    longest run of frames over 100 mm and how many seeds lost the subject (such a run of LOST_RUN frames).
+    extra_rows: more cells {(sequence, name, seed): cell} (e.g. bodytrack)."""
     groups = {}
     for (name, algorithm, seed), cell in {**cells, **(extra_rows or {})}.items():
         groups.setdefault((name, algorithm), []).append(cell)

@@ -320,8 +320,9 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
     configuration (default the sequence's name); self_intersection_tolerance_mm: how deep limbs may
     interpenetrate (swarmtrack.hard_prior); fix_initial: start from the nearest valid pose when the start
-    pose fails the hard prior (result["initial_fix"] says by how much it moved). An out_dir holding a finished run of the same configuration
-    returns that result; one holding a partial run resumes it (see the module's notes).
+    pose fails the hard prior (result["initial_fix"] says by how much it moved). An out_dir holding a finished
+    run of the same configuration returns that result; one holding a partial run resumes it (see the module's
+    notes).
     """
     import swarmtrack as st
     from swarmtrack.hard_prior import start_pose

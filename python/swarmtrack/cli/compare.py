@@ -33,7 +33,8 @@ data set folder, the data at the same path). Results are identical whichever exe
 examples:
   swarmtrack compare synthetic:frames=100 --seeds 5 --out reports/walk
   swarmtrack compare data/walk --algorithms apf,apsopf --seeds 10 --executor dask --out reports/walk-dask
-  swarmtrack compare synthetic:frames=40 --seeds 3 --noise-levels 0,0.5,1,1.5 --budgets 250,1000,4000 --out reports/sweeps
+  swarmtrack compare synthetic:frames=40 --seeds 3 --noise-levels 0,0.5,1,1.5 --budgets 250,1000,4000 \
+--out reports/sweeps
 """
 
 
@@ -103,7 +104,8 @@ def run_and_print(dataset, out, settings, load_options=None):
     result = compare(dataset, out_dir=out, load_options=load_options, **settings)
     if settings["progress"]:
         for row in strategy_table(result["comparison"]):
-            print(f"{row['algorithm']:>7}: {row['error_weighted_mm']:6.1f} mm (Eq. 9) +- {row['error_weighted_std_mm']:.1f} "
+            print(f"{row['algorithm']:>7}: {row['error_weighted_mm']:6.1f} mm (Eq. 9) "
+                  f"+- {row['error_weighted_std_mm']:.1f} "
                   f"over {row['n_seeds']} seeds, {row['iterations']:.1f} iterations, {row['fps']:.1f} frames/s",
                   file=sys.stdout)
         print(f"wrote {result['report']} ({time.perf_counter() - start:.0f} s)", file=sys.stdout)

@@ -88,13 +88,15 @@ def run(args):
                             **tracker_options)
     fix = result.get("initial_fix")
     if fix and not quiet:
-        clamped = f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, " if fix["dofs_clamped"] else ""
+        clamped = (f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, "
+                   if fix["dofs_clamped"] else "")
         print(f"--fix-initial: {clamped}{fix['steps']} steps apart; the 15 markers moved by "
               f"{fix['moved_mm_mean']:.1f} mm on average, {fix['moved_mm_max']:.1f} mm at most", file=sys.stdout)
     if s["video"]:
+        from pathlib import Path
+
         from swarmtrack import overlay
         from swarmtrack.tracking import poses_of
-        from pathlib import Path
         overlay.write_video(Path(s["out"]) / "overlay.mp4", seq, [r["frame"] for r in result["frames"]],
                             {algorithm: poses_of(result)})
     if not quiet:

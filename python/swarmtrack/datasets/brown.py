@@ -127,7 +127,8 @@ def load(path, motion_prior: MotionPrior = None, training_poses=None, name=None)
     for i, files in enumerate(frame_files):
         cal = _child(calib, f"Camera{i + 1}.cal")
         if cal is None:
-            raise FormatError(calib / f"Camera{i + 1}.cal", f"file not found (camera {cam_dirs[i].name} has no calibration)")
+            raise FormatError(calib / f"Camera{i + 1}.cal",
+                              f"file not found (camera {cam_dirs[i].name} has no calibration)")
         first = read_bmp(files[0])
         cameras.append(Camera.from_cal(cal, width=first.shape[1], height=first.shape[0]))
 

@@ -34,7 +34,8 @@ from swarmtrack.camera import Camera
 from swarmtrack.datasets import humaneva_index as index
 from swarmtrack.datasets.humaneva_index import FIRST_USABLE_FRAME, child
 from swarmtrack.datasets.humaneva_sync import merge, read_ofs
-from swarmtrack.datasets.mocap import HEAD_LENGTH_MM, endpoints as mocap_endpoints, read_mocap
+from swarmtrack.datasets.mocap import HEAD_LENGTH_MM, read_mocap
+from swarmtrack.datasets.mocap import endpoints as mocap_endpoints
 from swarmtrack.datasets.motion_prior import MotionPrior
 from swarmtrack.datasets.sequence import GroundTruth, Sequence
 from swarmtrack.datasets.video import open_frames
@@ -131,7 +132,8 @@ def load(root, subject=None, action=None, trial=None, cameras=None, partition=No
         names = [index.canonical_camera(c) for c in cameras]
         for c in names:
             if c not in tr.videos:
-                raise FormatError(child(sdir, "Image_Data") / f"{tag}_({c}).avi", "file not found (no video or image folder for this camera)")
+                raise FormatError(child(sdir, "Image_Data") / f"{tag}_({c}).avi",
+                                  "file not found (no video or image folder for this camera)")
             if c not in sync.start:
                 raise FormatError((sync_dir or sdir / "Sync_Data") / f"{tag}_({c}).ofs",
                                   "file not found (a camera without an .ofs cannot be synchronised)")

@@ -30,7 +30,8 @@ class GroundTruth:
         if self.poses is not None:
             self.poses = np.asarray(self.poses, dtype=float)
             if self.poses.shape != (len(self.markers), 31):
-                raise ValueError(f"ground truth poses: expected shape ({len(self.markers)}, 31), got {self.poses.shape}")
+                raise ValueError(f"ground truth poses: expected shape ({len(self.markers)}, 31), "
+                                 f"got {self.poses.shape}")
         if self.endpoints is not None:
             self.endpoints = np.asarray(self.endpoints, dtype=float)
             if self.endpoints.shape != (len(self.markers), 20, 3):

@@ -206,8 +206,10 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                 pose = col_owner[owner]
                 accumulate("sil", smap, good[pose], limb, U, V, u, v, dA[pose] + t * (dB[pose] - dA[pose]))
         scale = 255.0 * 255.0
-        we = np.where(counts["edge"] > 0, sums["edge"] / (scale * np.maximum(counts["edge"], 1)), 0) if use_edges else np.zeros(n)
-        ws = np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0) if use_silhouettes else np.zeros(n)
+        we = (np.where(counts["edge"] > 0, sums["edge"] / (scale * np.maximum(counts["edge"], 1)), 0)
+              if use_edges else np.zeros(n))
+        ws = (np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0)
+              if use_silhouettes else np.zeros(n))
         terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"]], axis=1)
     loglik = -(terms[:, :, 0] + terms[:, :, 1]).sum(axis=1)
     return (loglik, terms) if return_terms else loglik

@@ -7,7 +7,6 @@ from swarmtrack.reference import body as ref_body
 from swarmtrack.reference.likelihood import CameraModel, limb_views
 
 
-
 def look_at_camera(rng, width=644, height=488, distortion=True, skew=0.0):
     """A camera about 4 m from the origin, 1.5 m high, looking at the subject's centre."""
     from swarmtrack.camera import Camera

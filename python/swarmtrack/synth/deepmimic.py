@@ -52,7 +52,8 @@ def read_urdf_joints(urdf=None) -> dict:
         origin = j.find("origin")
         xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()]) if origin is not None else np.zeros(3)
         axis_el = j.find("axis")
-        axis = np.array([float(v) for v in axis_el.get("xyz").split()]) if axis_el is not None else np.array([0, 0, 1.0])
+        axis = (np.array([float(v) for v in axis_el.get("xyz").split()]) if axis_el is not None
+                else np.array([0, 0, 1.0]))
         joints[j.get("name")] = (parent, child, xyz, axis)
         child_of[child] = j.get("name")
     out = {}

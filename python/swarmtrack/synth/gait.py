@@ -16,7 +16,6 @@ import numpy as np
 
 from swarmtrack.body import BodyModel
 
-
 _BASE_STRIDE = 1400.0   # mm, two steps of a relaxed walk for a leg of 870 mm
 
 

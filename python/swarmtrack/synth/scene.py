@@ -114,7 +114,8 @@ def make_room(seed=0, radius=6500.0, wall_height=4500.0, mm_per_px=10.0, contras
     # Vertical edges (door frames, pillars) so the background has edges in every orientation.
     for _ in range(12):
         x = int(rng.uniform(0, ww))
-        cv2.rectangle(wall, (x, 0), (x + int(rng.uniform(6, 30)), wh), tuple(float(v) for v in rng.uniform(20, 230, 3)), -1)
+        cv2.rectangle(wall, (x, 0), (x + int(rng.uniform(6, 30)), wh),
+                      tuple(float(v) for v in rng.uniform(20, 230, 3)), -1)
     # Let the texture wrap at the seam (angle 0 = 2 pi).
     wall[:, -8:] = wall[:, :8]
 
