@@ -1,6 +1,7 @@
 """NumPy reference of the feature maps (edge distance map and per-pixel Gaussian-mixture silhouettes).
 
-Mirrors cpp/src/features.cpp step by step; see FeatureOptions for the definitions.
+Mirrors cpp/src/edge_map.cpp and cpp/src/background_model.cpp step by step; see FeatureOptions for the
+definitions.
 """
 from __future__ import annotations
 

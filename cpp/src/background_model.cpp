@@ -1,0 +1,260 @@
+// The background model of features.hpp: a per-pixel Gaussian mixture learned from background frames, and
+// the silhouettes it classifies.
+#include "swarmtrack/features.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+#include "features_internal.hpp"
+#include "swarmtrack/simd.hpp"
+#include "swarmtrack/thread_pool.hpp"
+
+namespace swarmtrack {
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+
+using feature_internal::require;
+
+}  // namespace
+
+BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const FeatureOptions& o, ThreadPool& pool) {
+  o.validate();
+  require(!frames.empty(), "background model: no background frames");
+  width_ = frames[0].width, height_ = frames[0].height, channels_ = frames[0].channels;
+  for (const auto& f : frames)
+    require(f.width == width_ && f.height == height_ && f.channels == channels_,
+            "background model: frames differ in size or channel count");
+  const int K = components_ = o.gmm_components, C = channels_;
+  const std::size_t P = static_cast<std::size_t>(width_) * height_;
+  const int k = static_cast<int>(frames.size());
+  mean_.assign(K * C * P, 0.f);
+  std_.assign(K * C * P, 0.f);
+  weight_.assign(K * P, 0.f);
+  const double var_floor = o.min_std * o.min_std;
+
+  pool.run(P, [&](std::size_t begin, std::size_t end, int) {
+    std::vector<double> x(k * C), lum(k), r(k * K), mu(K * C), var(K * C), w(K), logp(K), gmean(C), gvar(C);
+    std::vector<int> order(k);
+    for (std::size_t p = begin; p < end; ++p) {
+      for (int i = 0; i < k; ++i) {
+        lum[i] = 0;
+        for (int c = 0; c < C; ++c) lum[i] += x[i * C + c] = frames[i].data[p * C + c];
+      }
+      // Global statistics: the initial variance and the reset value of an empty component.
+      std::fill(gmean.begin(), gmean.end(), 0.0);
+      std::fill(gvar.begin(), gvar.end(), 0.0);
+      for (int c = 0; c < C; ++c) {
+        for (int i = 0; i < k; ++i) gmean[c] += x[i * C + c] / k;
+        for (int i = 0; i < k; ++i) gvar[c] += (x[i * C + c] - gmean[c]) * (x[i * C + c] - gmean[c]) / k;
+        gvar[c] = std::max(gvar[c], var_floor);
+      }
+      // Initial means: samples at evenly spaced luminance quantiles (deterministic).
+      std::iota(order.begin(), order.end(), 0);
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return lum[a] < lum[b]; });
+      for (int j = 0; j < K; ++j) {
+        const int i = order[std::min(k - 1, static_cast<int>((j + 0.5) * k / K))];
+        for (int c = 0; c < C; ++c) mu[j * C + c] = x[i * C + c], var[j * C + c] = gvar[c];
+        w[j] = 1.0 / K;
+      }
+      for (int it = 0; it < o.gmm_iterations; ++it) {
+        for (int i = 0; i < k; ++i) {  // E step, in logs
+          double best = -1e300;
+          for (int j = 0; j < K; ++j) {
+            double l = std::log(w[j]);
+            for (int c = 0; c < C; ++c) {
+              const double d = x[i * C + c] - mu[j * C + c];
+              l -= 0.5 * (d * d / var[j * C + c] + std::log(var[j * C + c]));
+            }
+            logp[j] = l;
+            best = std::max(best, l);
+          }
+          double sum = 0;
+          for (int j = 0; j < K; ++j) sum += r[i * K + j] = std::exp(logp[j] - best);
+          for (int j = 0; j < K; ++j) r[i * K + j] /= sum;
+        }
+        for (int j = 0; j < K; ++j) {  // M step
+          double n = 0;
+          for (int i = 0; i < k; ++i) n += r[i * K + j];
+          if (n < 1e-3) {  // an empty component restarts at the global statistics with little weight
+            for (int c = 0; c < C; ++c) mu[j * C + c] = gmean[c], var[j * C + c] = gvar[c];
+            w[j] = 1e-3;
+            continue;
+          }
+          w[j] = n / k;
+          for (int c = 0; c < C; ++c) {
+            double m = 0, v = 0;
+            for (int i = 0; i < k; ++i) m += r[i * K + j] * x[i * C + c];
+            m /= n;
+            for (int i = 0; i < k; ++i) v += r[i * K + j] * (x[i * C + c] - m) * (x[i * C + c] - m);
+            mu[j * C + c] = m;
+            var[j * C + c] = std::max(v / n, var_floor);
+          }
+        }
+        double wsum = 0;
+        for (int j = 0; j < K; ++j) wsum += w[j];
+        for (int j = 0; j < K; ++j) w[j] /= wsum;
+      }
+      // Heaviest component first: classification stops at the first component that claims a pixel.
+      std::vector<int> rank(K);
+      std::iota(rank.begin(), rank.end(), 0);
+      std::stable_sort(rank.begin(), rank.end(), [&](int a, int b) { return w[a] > w[b]; });
+      for (int j = 0; j < K; ++j) {
+        const int src = rank[j];
+        weight_[j * P + p] = static_cast<float>(w[src]);
+        for (int c = 0; c < C; ++c) {
+          mean_[(j * C + c) * P + p] = static_cast<float>(mu[src * C + c]);
+          std_[(j * C + c) * P + p] = static_cast<float>(std::sqrt(var[src * C + c]));
+        }
+      }
+    }
+  }, 256);
+
+  // Component j claims pixel value x when w_j N_j(x) >= odds * 256^-C, i.e. when its squared
+  // Mahalanobis distance is at most tau_j = 2 (ln w_j - C/2 ln 2 pi - sum_c ln std_jc - ln(odds 256^-C)).
+  inv_var_.resize(K * C * P);
+  tau_.resize(K * P);
+  const double log_uniform = std::log(o.foreground_odds) - C * std::log(256.0);
+  for (int j = 0; j < K; ++j)
+    for (std::size_t p = 0; p < P; ++p) {
+      double t = std::log(static_cast<double>(weight_[j * P + p])) - 0.5 * C * std::log(kTwoPi) - log_uniform;
+      for (int c = 0; c < C; ++c) {
+        const double s = std_[(j * C + c) * P + p];
+        inv_var_[(j * C + c) * P + p] = static_cast<float>(1.0 / (s * s));
+        t -= std::log(s);
+      }
+      tau_[j * P + p] = static_cast<float>(2 * t);
+    }
+  if (C == 1) grey_intervals(pool);
+}
+
+namespace {
+
+// claim[x] = whether a component (mean, inv_var, tau) claims grey value x: the very float expression of
+// classify_float (0 + (d * d) * inv_var <= tau, never contracted), at all 256 values.
+SWARMTRACK_CLONES
+void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim) {
+  for (int x = 0; x < 256; ++x) {
+    const float d = static_cast<float>(x) - mean;
+    float d2 = 0;
+    d2 += d * d * inv_var;
+    claim[x] = d2 <= tau;
+  }
+}
+
+}  // namespace
+
+void BackgroundModel::grey_intervals(ThreadPool& pool) {
+  // For one channel, fl(fl(x - mean)^2 * inv_var) is monotone in |x - mean| (rounding is monotone), so
+  // each component claims an interval of grey values and a pixel's background values are a union of at
+  // most K intervals. Merged and stored as bytes, classifying is a few byte compares per pixel instead of
+  // K float tests on 12 bytes each. The claim sets are evaluated exactly, so this is bit-identical; a set
+  // that is not an interval (impossible, but checked) keeps the float test.
+  const int K = components_;
+  const std::size_t P = static_cast<std::size_t>(width_) * height_;
+  std::vector<std::uint8_t> lo(K * P), hi(K * P), count(P);
+  std::vector<char> ok(P, 1);
+  pool.run(P, [&](std::size_t begin, std::size_t end, int) {
+    std::uint8_t claim[256];
+    std::vector<std::pair<int, int>> iv;
+    for (std::size_t p = begin; p < end; ++p) {
+      iv.clear();
+      for (int j = 0; j < K; ++j) {
+        claimed_values(mean_[j * P + p], inv_var_[j * P + p], tau_[j * P + p], claim);
+        int first = 0, last = 255;
+        while (first < 256 && !claim[first]) ++first;
+        if (first == 256) continue;
+        while (!claim[last]) --last;
+        for (int x = first; x <= last; ++x) ok[p] &= claim[x];
+        iv.emplace_back(first, last);
+      }
+      std::sort(iv.begin(), iv.end());
+      int n = 0;  // merge overlapping and adjacent intervals in place
+      for (const auto& v : iv) {
+        if (n > 0 && v.first <= iv[n - 1].second + 1) iv[n - 1].second = std::max(iv[n - 1].second, v.second);
+        else iv[n++] = v;
+      }
+      count[p] = static_cast<std::uint8_t>(n);
+      for (int i = 0; i < n; ++i) lo[i * P + p] = static_cast<std::uint8_t>(iv[i].first), hi[i * P + p] = static_cast<std::uint8_t>(iv[i].second);
+    }
+  }, 256);
+  if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return;
+  const int n = std::max(1, static_cast<int>(*std::max_element(count.begin(), count.end())));
+  // Planar [interval][lo, hi][pixel]; a pixel with fewer intervals gets empty ones, [255, 0].
+  interval_.resize(2 * n * P);
+  for (int i = 0; i < n; ++i)
+    for (std::size_t p = 0; p < P; ++p) {
+      const bool has = i < count[p];
+      interval_[(2 * i) * P + p] = has ? lo[i * P + p] : 255;
+      interval_[(2 * i + 1) * P + p] = has ? hi[i * P + p] : 0;
+    }
+  intervals_ = n;
+}
+
+namespace {
+
+// Foreground unless some interval [lo, hi] of the pixel holds its grey value; iv: [interval][lo, hi][pixel].
+SWARMTRACK_CLONES
+void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out) {
+  constexpr std::size_t kBlock = 4096;  // out stays in L1 across the intervals
+  for (std::size_t b = 0; b < P; b += kBlock) {
+    const std::size_t e = std::min(P, b + kBlock);
+    for (int i = 0; i < n; ++i) {
+      const std::uint8_t* lo = iv + (2 * i) * P;
+      const std::uint8_t* hi = lo + P;
+      if (i == 0)
+        for (std::size_t p = b; p < e; ++p) out[p] = (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
+      else
+        for (std::size_t p = b; p < e; ++p) out[p] &= (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
+    }
+  }
+}
+
+// The float test, vectorised over blocks of pixels: per pixel and component the same expression in the
+// same order as ever (d2 = ((0 + d0 d0 iv0) + d1 d1 iv1) + ..., never contracted). The first claiming
+// component used to stop the search; an OR over all components gives the same answer.
+SWARMTRACK_CLONES
+void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean, const float* inv_var,
+                    const float* tau, std::uint8_t* out) {
+  constexpr std::size_t kBlock = 256;
+  float x[3][kBlock], d2[kBlock];
+  std::uint8_t bg[kBlock];
+  for (std::size_t b = 0; b < P; b += kBlock) {
+    const std::size_t n = std::min(kBlock, P - b);
+    for (int c = 0; c < C; ++c)
+      for (std::size_t i = 0; i < n; ++i) x[c][i] = data[(b + i) * C + c];
+    for (std::size_t i = 0; i < n; ++i) bg[i] = 0;
+    for (int j = 0; j < K; ++j) {
+      for (std::size_t i = 0; i < n; ++i) d2[i] = 0;
+      for (int c = 0; c < C; ++c) {
+        const float* m = mean + (j * C + c) * P + b;
+        const float* v = inv_var + (j * C + c) * P + b;
+        for (std::size_t i = 0; i < n; ++i) {
+          const float d = x[c][i] - m[i];
+          d2[i] += d * d * v[i];
+        }
+      }
+      const float* t = tau + j * P + b;
+      for (std::size_t i = 0; i < n; ++i) bg[i] |= d2[i] <= t[i];
+    }
+    for (std::size_t i = 0; i < n; ++i) out[b + i] = bg[i] ? 0 : 255;
+  }
+}
+
+}  // namespace
+
+void BackgroundModel::classify(const ImageView& image, std::uint8_t* out) const {
+  require(image.width == width_ && image.height == height_ && image.channels == channels_,
+          "background model: image size or channels differ from the background frames");
+  const std::size_t P = static_cast<std::size_t>(width_) * height_;
+  if (intervals_ > 0)
+    classify_grey(image.data, interval_.data(), intervals_, P, out);
+  else
+    classify_float(image.data, channels_, components_, P, mean_.data(), inv_var_.data(), tau_.data(), out);
+}
+
+}  // namespace swarmtrack

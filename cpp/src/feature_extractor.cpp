@@ -1,0 +1,110 @@
+// The feature extractor of features.hpp: options validation, and per frame the silhouettes and edge maps
+// of all cameras.
+#include "swarmtrack/features.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "features_internal.hpp"
+#include "swarmtrack/simd.hpp"
+#include "swarmtrack/thread_pool.hpp"
+
+namespace swarmtrack {
+namespace {
+
+using feature_internal::require;
+
+}  // namespace
+
+void FeatureOptions::validate() const {
+  require(std::isfinite(edge_threshold) && edge_threshold >= 0, "edge_threshold must be >= 0");
+  require(blur_ksize >= 1 && blur_ksize % 2 == 1, "blur_ksize must be a positive odd number");
+  require(std::isfinite(blur_sigma) && blur_sigma > 0, "blur_sigma must be > 0");
+  require(mask_dilation_px >= 0, "mask_dilation_px must be >= 0");
+  require(gmm_components >= 1 && gmm_components <= 8, "gmm_components must be in 1..8");
+  require(gmm_iterations >= 0, "gmm_iterations must be >= 0");
+  require(std::isfinite(min_std) && min_std > 0, "min_std must be > 0");
+  require(std::isfinite(foreground_odds) && foreground_odds > 0, "foreground_odds must be > 0");
+}
+
+namespace {
+
+SWARMTRACK_CLONES
+void mask_to_silhouette(const std::uint8_t* mask, std::size_t n, std::uint8_t* out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = mask[i] ? 255 : 0;
+}
+
+}  // namespace
+
+FeatureExtractor::FeatureExtractor(int cameras, const FeatureOptions& options, int threads)
+    : options_(options), background_(static_cast<std::size_t>(std::max(cameras, 0))),
+      pool_(ThreadPool::shared(threads)) {
+  options.validate();
+  require(cameras >= 1, "feature extractor: need at least one camera");
+}
+
+FeatureExtractor::~FeatureExtractor() = default;
+
+void FeatureExtractor::learn_background(int camera, const std::vector<ImageView>& frames) {
+  require(camera >= 0 && camera < cameras(), "learn_background: camera index out of range");
+  background_[camera] = std::make_unique<BackgroundModel>(frames, options_, *pool_);
+}
+
+const BackgroundModel& FeatureExtractor::background(int camera) const {
+  require(camera >= 0 && camera < cameras() && background_[camera], "no background model for this camera");
+  return *background_[camera];
+}
+
+Observation FeatureExtractor::extract(const std::vector<ImageView>& images,
+                                      const std::vector<const std::uint8_t*>& masks) const {
+  Observation obs;
+  extract(images, masks, obs);
+  return obs;
+}
+
+void FeatureExtractor::extract(const std::vector<ImageView>& images, const std::vector<const std::uint8_t*>& masks,
+                               Observation& obs) const {
+  require(static_cast<int>(images.size()) == cameras(), "extract: need one image per camera");
+  require(masks.size() == images.size(), "extract: need one mask entry per camera");
+  for (int c = 0; c < cameras(); ++c) {
+    const ImageView& im = images[c];
+    require(im.data && im.width > 0 && im.height > 0 && (im.channels == 1 || im.channels == 3),
+            "extract: camera " + std::to_string(c) + ": empty image or channels not 1 or 3");
+    if (!masks[c]) {
+      require(background_[c] != nullptr, "extract: camera " + std::to_string(c) +
+                                             ": no background model and no foreground mask");
+      const BackgroundModel& bg = *background_[c];
+      require(bg.width() == im.width && bg.height() == im.height && bg.channels() == im.channels,
+              "extract: camera " + std::to_string(c) + ": image size or channels differ from its background frames");
+    }
+  }
+  obs.cameras.resize(images.size());
+  // One task per camera: the maps of different cameras are independent.
+  pool_->run(images.size(), [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const ImageView& im = images[c];
+      FeatureMaps& m = obs.cameras[c];
+      const std::size_t P = static_cast<std::size_t>(im.width) * im.height;
+      m.width = im.width, m.height = im.height;
+      m.silhouette.resize(P);
+      m.edge.resize(P);
+      if (masks[c])
+        mask_to_silhouette(masks[c], P, m.silhouette.data());
+      else
+        background_[c]->classify(im, m.silhouette.data());
+      thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
+      if (im.channels == 3) {
+        grey.resize(P);
+        rgb_to_grey(im, grey.data());
+      }
+      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
+                        m.edge.data());
+    }
+  }, 1);
+}
+
+}  // namespace swarmtrack
