@@ -33,6 +33,21 @@ def _batched(method):
     return call
 
 
+HEADING = 2  # q2, the global heading about the vertical
+
+
+def unbounded_heading(lower, upper):
+    """The heading q2 is an angle: limits spanning a whole turn (bodytrack's files give -pi..pi) mean
+    "unbounded", and become the built-in model's (several turns either way), else a subject who keeps
+    turning would be stopped at pi. Other limits are returned as they are."""
+    lower, upper = np.array(lower, dtype=float), np.array(upper, dtype=float)
+    if upper[HEADING] - lower[HEADING] >= 2 * np.pi - 1e-3:
+        _, default_lower, default_upper = _core.default_pose_parameters()
+        lower[HEADING] = min(lower[HEADING], default_lower[HEADING])
+        upper[HEADING] = max(upper[HEADING], default_upper[HEADING])
+    return lower, upper
+
+
 class BodyModel(_core.BodyModel):
     """The Brown 31-DOF kinematic tree of 10 truncated elliptical cones (docs/design.md#body-model).
 
@@ -63,6 +78,7 @@ class BodyModel(_core.BodyModel):
                     raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} "
                                                        f"(item {d + 1}) "
                                                        "is negative; need std >= 0")
+            lower, upper = unbounded_heading(lower, upper)
         try:
             return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)
         except ValueError as exc:
