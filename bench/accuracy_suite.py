@@ -33,7 +33,7 @@ def bodytrack_cells(binary, out, names, frames, particles, layers=5) -> dict:
         if not path.is_file():
             r = bodytrack_peer.score_bodytrack(binary, out / "data" / name, frames=frames, particles=particles,
                                                layers=layers)
-            errors = [e for e in r["errors_mm"][1:]]
+            errors = r["errors_mm"][1:]  # frame 0, the given start pose, left out as for the trackers
             cell = {"errors_mm": errors, "tracker_seconds": None, **suite.cell_stats(errors)}
             write_atomically(path, json.dumps(cell) + "\n")
         cells[(name, label, 0)] = json.loads(path.read_text())

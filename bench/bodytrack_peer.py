@@ -51,8 +51,8 @@ import numpy as np
 import swarmtrack as st
 from swarmtrack.datasets import brown
 from swarmtrack.evaluation import score_poses
+from swarmtrack.suite import LOST_MM as OVER_MM  # a frame this far off counts as off the subject
 
-OVER_MM = 100.0   # a frame this far off counts as lost
 BUILD_HINT = "build it from PARSEC's pkgs/apps/bodytrack/src as the docstring of bench/bodytrack_peer.py says"
 
 

@@ -150,6 +150,15 @@ def track_cell(seq, observations, algorithm, seed, budget, options, preset="defa
     return {"errors_mm": np.round(errors, 3).tolist(), "tracker_seconds": seconds, **cell_stats(errors)}
 
 
+def cell_config(spec, frames, algorithm, seed, budget, preset, options) -> dict:
+    """What determines a cell's result: the sequence, the run, and the tracker's resolved options."""
+    from swarmtrack.presets import preset_options
+    resolved = {**preset_options(preset, algorithm), **options}
+    return {"sequence": spec.name, "spec": repr(spec), "frames": int(frames), "algorithm": algorithm, "seed": seed,
+            "budget": int(budget), "preset": preset, "options": {k: repr(v) for k, v in sorted(resolved.items())},
+            "suite_version": SUITE_VERSION}
+
+
 def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, budget=1000, options=None,
               preset="default", data_dir=None, progress=print, held_out=0) -> dict:
     """Run every (sequence, tracker, seed) cell not yet written; return {"cells": ..., "table": ...}.
@@ -158,7 +167,6 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
     held_out: when not 0, every sequence is made again with its seed plus held_out (another subject, room,
     motion variation and noise: frames no setting was chosen on), named e.g. "walk+1000"."""
     from swarmtrack.datasets import brown
-    from swarmtrack.presets import preset_options
     out = Path(out_dir)
     data = Path(data_dir) if data_dir is not None else out / "data"
     specs = [sequence_named(n) for n in sequences] if sequences else list(SEQUENCES)
@@ -173,11 +181,7 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
             opts = dict(options.get(algorithm, {}))
             for seed in range(1, int(seeds) + 1):
                 path = out / "cells" / spec.name / f"{algorithm}-s{seed}.json"
-                config = {"sequence": spec.name, "spec": repr(spec), "frames": int(frames), "algorithm": algorithm,
-                          "seed": seed, "budget": int(budget), "preset": preset,
-                          "options": {k: repr(v) for k, v in sorted({**preset_options(preset, algorithm),
-                                                                     **opts}.items())},
-                          "suite_version": SUITE_VERSION}
+                config = cell_config(spec, frames, algorithm, seed, budget, preset, opts)
                 if path.is_file():
                     cell = json.loads(path.read_text())
                     if cell.get("config") != config:
