@@ -9,9 +9,9 @@ from swarmtrack import suite
 
 FRAMES = 25
 # Measured (25 frames, tracker seeds 1-3, default preset): run means APF 17.6-18.8 mm, PSOPF 20.0-25.6,
-# APSOPF 20.0-32.4, PF 82.3-83.1 (the paper preset: APF 30.4-36.6, APSOPF 29.7-62.7); the bounds are
-# about twice the medians (PF 1.5 times), so losing the subject fails them.
-BOUNDS_MM = {"apf": 35.0, "psopf": 50.0, "apsopf": 45.0, "pf": 125.0}
+# APSOPF 20.0-32.4, PF 59.9-65.0 (the paper preset: APF 30.4-36.6, APSOPF 29.7-62.7); the bounds are
+# about twice the medians, so losing the subject fails them.
+BOUNDS_MM = {"apf": 35.0, "psopf": 50.0, "apsopf": 45.0, "pf": 120.0}
 
 
 @pytest.fixture(scope="module")

@@ -2,13 +2,15 @@
 settings; `make_tracker`, `track_sequence`, the command line and the accuracy suite start from the preset
 "default" unless told otherwise, and the options a user gives go on top of either.
 
-"default" is what measured best over the accuracy suite (swarmtrack.suite; README "Results"):
-- first-order dynamics on the global position only (q3-q5): a body's path is smooth, but its joints swing
-  back and forth, so repeating their last change overshoots every half step (first order on every DOF
-  lost the subject on walks; zero order lags on the turn and the run);
+"default" is what measured best over the accuracy suite (swarmtrack.suite; docs/accuracy.md):
+- APF, PSOPF and APSOPF: first-order dynamics on the global position only (q3-q5): a body's path is
+  smooth, but its joints swing back and forth, so repeating their last change overshoots every half step
+  (first order on every DOF lost the subject on walks; zero order lags on the turn and the run);
 - APF: P_0 = 0.7 of the learned maximum step, crossover of body parts between particles (rate 0.8), and
   a survival rate of 0.3 per layer (a sharper annealing);
 - APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again).
+- PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
+  hurt on the built-in demo walk).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
 step, survival rate 0.5, APSOPF's early stop.
 """
@@ -18,7 +20,7 @@ _POSITION = {"dynamics": "first_order_position"}
 
 PRESETS = {
     "default": {
-        "pf": dict(_POSITION),
+        "pf": {},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
         "psopf": {**_POSITION, "early_stop": False},
         "apsopf": {**_POSITION, "early_stop": False},
