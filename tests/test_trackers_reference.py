@@ -113,3 +113,20 @@ def test_beta_for_survival_matches_reference():
         assert b == pytest.approx(ref.beta_for_survival(l, 0.5), rel=1e-9)
         w = np.exp(b * (l - l.max()))
         assert w.sum() ** 2 / (200 * (w * w).sum()) == pytest.approx(0.5, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["apsopf", "psopf"])
+def test_root_first_search_keeps_the_limbs_until_its_second_stage(setup, name):
+    # root_first covers every iteration here (3 of 3): the start spreads and the moves change only the
+    # global pose and the thorax, so every personal best keeps the start's limbs exactly.
+    s = setup
+    root = np.r_[0:6, 26:28]
+    limbs = np.setdiff1d(np.arange(31), root)
+    for root_first, frozen in ((0.9, True), (0.0, False)):
+        tracker = st.make_tracker(name, s["lik"], s["prior"], preset="paper", seed=2, budget=150,
+                                  root_first=root_first)
+        tracker.initialise(s["start"])
+        est = tracker.step(s["obs"])
+        kept = np.all(est.particles[:, limbs] == s["start"][limbs])
+        assert kept == frozen
+        assert np.ptp(est.particles[:, root], axis=0).max() > 0  # the root did search

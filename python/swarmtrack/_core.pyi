@@ -413,6 +413,9 @@ class PsoOptions:
     def particles(self) -> int:
         ...
     @property
+    def root_first(self) -> float:
+        ...
+    @property
     def seed(self) -> int:
         ...
     @property
@@ -463,6 +466,9 @@ class ApsoOptions:
         ...
     @property
     def particles(self) -> int:
+        ...
+    @property
+    def root_first(self) -> float:
         ...
     @property
     def seed(self) -> int:

@@ -33,6 +33,7 @@ void SwarmOptions::validate() const {
                                 std::to_string(particles) + " particles");
   if (!(std::isfinite(p0_scale) && p0_scale > 0)) throw std::invalid_argument("p0_scale must be > 0");
   if (!(std::isfinite(clamp_fraction) && clamp_fraction > 0)) throw std::invalid_argument("clamp_fraction must be > 0");
+  if (!(root_first >= 0 && root_first < 1)) throw std::invalid_argument("root_first must be in [0, 1)");
   if (!(stop_tolerance >= 0)) throw std::invalid_argument("stop_tolerance must be >= 0");
   if (stop_patience < 1) throw std::invalid_argument("stop_patience must be >= 1");
   if (min_iterations < 1) throw std::invalid_argument("min_iterations must be >= 1");
@@ -58,28 +59,37 @@ class SwarmTracker::Frame {
       : t_(tracker),
         shift_(shift),
         vmax_(tracker.swarm_.clamp_fraction * tracker.prior_.max_abs_diff),
-        frame_(static_cast<std::uint32_t>(tracker.frame_)) {
+        frame_(static_cast<std::uint32_t>(tracker.frame_)),
+        root_iterations_(static_cast<int>(std::ceil(tracker.swarm_.root_first * tracker.swarm_.max_iterations()))) {
     const int n = tracker.swarm_.particles;
     x.resize(n, kDof), v.setZero(n, kDof), pbest.resize(n, kDof), f.resize(n), fp.resize(n);
     valid.resize(static_cast<std::size_t>(n)), slot_.resize(static_cast<std::size_t>(n));
     t_.posed_.resize(static_cast<std::size_t>(n));
   }
 
-  // x^{i,0} ~ N(p^i_{t-1} + shift, P_0).
+  // The global pose and the thorax: what a hierarchical search moves first.
+  static bool is_root(int d) { return d < 6 || d == 26 || d == 27; }
+
+  // x^{i,0} ~ N(p^i_{t-1} + shift, P_0) (a hierarchical search spreads only the root's DOFs).
   const double* start_particle(int i) {
     constexpr int kNoiseBlocks = CounterRng::blocks_for(kDof);
     double noise[4 * kNoiseBlocks];
     t_.rng_.normal_blocks(frame_, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
     double* xi = x.row(i).data();
-    for (int d = 0; d < kDof; ++d) xi[d] = t_.pbest_(i, d) + shift_[d] + t_.p0_[d] * noise[d];
+    for (int d = 0; d < kDof; ++d)
+      xi[d] = t_.pbest_(i, d) + shift_[d] + (root_iterations_ > 0 && !is_root(d) ? 0.0 : t_.p0_[d] * noise[d]);
     return xi;
   }
 
-  // The strategy's velocity rule (r: the particle's random numbers), clamped, then x += v.
-  const double* move(int i, const double* r, const double* gbest) {
+  // The strategy's velocity rule (r: the particle's random numbers), clamped, then x += v; during a
+  // hierarchical search's first stage the limbs do not move.
+  const double* move(int i, int it, const double* r, const double* gbest) {
     double* xi = x.row(i).data();
     double* vi = v.row(i).data();
     t_.update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
+    if (it < root_iterations_)
+      for (int d = 0; d < kDof; ++d)
+        if (!is_root(d)) vi[d] = 0;
     clamp_and_move(vmax_.data(), vi, xi);
     return xi;
   }
@@ -154,6 +164,7 @@ class SwarmTracker::Frame {
   SwarmTracker& t_;
   const PoseVector shift_, vmax_;
   const std::uint32_t frame_;
+  const int root_iterations_;  // iterations before the limbs move (hierarchical search)
   std::vector<int> slot_;  // a valid particle's kinematics are posed_[slot_[i]]
 };
 
@@ -178,7 +189,7 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     for (int it = 0; it < M; ++it) {
       // Every particle starts or moves, is checked against the hard prior and, if valid, scored.
       team.move_and_score(
-          it, [&](int i) { return it == 0 ? swarm.start_particle(i) : swarm.move(i, team.randoms(i), gbest); },
+          it, [&](int i) { return it == 0 ? swarm.start_particle(i) : swarm.move(i, it, team.randoms(i), gbest); },
           [&](const double* const* q, int b, int e) { swarm.check_hard_prior(q, b, e, mine); },
           [&](int b, int e) { swarm.score(b, e, it, mine); });
       // What all particles share in the next iteration's velocity rule.

@@ -14,6 +14,10 @@ struct SwarmOptions {
   int particles = 50;
   double p0_scale = 1.0;           // P_0 = p0_scale * the prior's max inter-frame difference
   double clamp_fraction = 1.0 / 3.0;
+  // Hierarchical search: for the first root_first fraction of the iterations (rounded up, the start
+  // included) only the global pose (q0-q5) and the thorax (q26-q27) are spread and move; the limbs stay
+  // at the last frame's personal bests until then (0: off, the paper's search).
+  double root_first = 0;
   // Stop when the global best log-likelihood improved by less than stop_tolerance over the last
   // stop_patience iterations (never before min_iterations).
   bool early_stop = false;
