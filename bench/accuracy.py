@@ -1,5 +1,6 @@
-"""Accuracy checks behind the README's claims, on the built-in synthetic walk (hard nuisances unless
---noise says otherwise):
+"""Accuracy checks on the built-in synthetic walk (hard nuisances unless --noise says otherwise), each row
+a change from the paper's settings (preset "paper"; the accuracy suite, bench/accuracy_suite.py, measures
+the presets on frames of many kinds):
 
   budget     APSOPF at 1000 evaluations per frame against APF at 20 times that budget (issue 6's aim)
   occlusion  the likelihood with and without self-occlusion handling, for APF and APSOPF
@@ -23,12 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
+PRESET = "paper"  # the rows below name what they change from the paper's settings
 
 def _track(seq, algorithm, seed, budget, likelihood_options=None, **options):
     from swarmtrack.tracking import track_sequence
     t = time.perf_counter()
     r = track_sequence(seq, algorithm, seed=seed, budget=budget, progress=False, plots=False, exports=False,
-                       likelihood_options=likelihood_options, **options)
+                       preset=PRESET, likelihood_options=likelihood_options, **options)
     return r["mean_error_weighted_mm"] if "mean_error_weighted_mm" in r else r["mean_error_mm"], time.perf_counter() - t
 
 
@@ -36,7 +38,7 @@ def _track_both(seq, algorithm, seed, budget, **options):
     """(Eq. 9 error, error of the weighted-mean pose, seconds) of one run."""
     from swarmtrack.tracking import track_sequence
     t = time.perf_counter()
-    r = track_sequence(seq, algorithm, seed=seed, budget=budget, threads=1, progress=False, plots=False,
+    r = track_sequence(seq, algorithm, seed=seed, budget=budget, threads=1, progress=False, plots=False, preset=PRESET,
                        exports=False, **options)
     return r["mean_error_weighted_mm"], r["mean_error_mm"], time.perf_counter() - t
 
@@ -136,7 +138,8 @@ def onestep_check(seq, seeds=(0, 1), every=3):
         mean_err, best_err, gap = [], [], []
         for s in seeds:
             for t in frames:
-                tracker = st.make_tracker(algorithm, lik, seq.motion_prior, seed=1000 * s + t, **options)
+                tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=PRESET, seed=1000 * s + t,
+                                          **options)
                 tracker.initialise(np.ascontiguousarray(gt.poses[t - 1][None]))
                 est = tracker.step(observations[t])
                 pair = body.markers(np.ascontiguousarray(np.stack([est.mean_pose, est.best_pose])))

@@ -41,6 +41,10 @@ def test_forearm_in_torso_is_refused_naming_both_limbs_and_the_depth(body):
     assert depth < tolerance < depth + 0.11
     assert body.with_self_intersection_tolerance(tolerance).is_valid(q)
     st.APF(st.Likelihood(body.with_self_intersection_tolerance(tolerance), cams), prior, st.ApfOptions()).initialise(q)
+    found = diagnose(body, q)
+    assert found["intersections"] == [{"limbs": ["torso", "left forearm"], "depth_mm": depth}] and not found["limits"]
+    assert not found["valid"] and found["message"] == body.hard_prior_failure(q)
+    assert diagnose(body.with_self_intersection_tolerance(tolerance), q)["intersections"] == []
 
 
 def test_every_dof_outside_its_limits_is_named_with_value_and_limits(body):

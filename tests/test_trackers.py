@@ -127,3 +127,12 @@ def test_apf_crossover_keeps_particles_valid(walk):
         assert seq.body.is_valid(est.particles).all()
     plain, _ = run(seq, obs[:8], "apf", seed=0, crossover=False)
     assert not np.array_equal(errors, plain)  # the option changes the search
+
+
+def test_a_run_configuration_holds_the_presets_resolved_options(walk):
+    from swarmtrack.tracking import make_config
+    seq, _ = walk
+    default = make_config(seq, "apf", 0, 1000, None)["options"]
+    assert default["crossover"] is True and default["dynamics"] == "first_order_position"
+    assert make_config(seq, "apf", 0, 1000, None, {"layers": 4}, preset="paper")["options"] == {"layers": 4}
+

@@ -128,7 +128,23 @@ void bind_body_model(py::module_& m) {
       .def("hard_prior_failure", [](const BodyModel& b, const py::handle& pose) {
         const Eigen::VectorXd q = checked_vector(pose, "pose", kDof, false);
         return describe_hard_prior_failure(b, q.data());
-      }, py::arg("pose"), "why one pose (31,) fails the hard prior, in one line; '' when it is valid");
+      }, py::arg("pose"), "why one pose (31,) fails the hard prior, in one line; '' when it is valid")
+      .def("limit_violations", [](const BodyModel& b, const py::handle& pose) {
+        const Eigen::VectorXd q = checked_vector(pose, "pose", kDof, false);
+        py::list out;
+        for (const LimitViolation& v : limit_violations(b, q.data()))
+          out.append(py::make_tuple(v.dof, v.value, v.lower, v.upper));
+        return out;
+      }, py::arg("pose"), "[(dof, value, lower, upper)] of each DOF of one pose (31,) outside its limits")
+      .def("limb_penetrations", [](const BodyModel& b, const py::handle& pose) {
+        const Eigen::VectorXd q = checked_vector(pose, "pose", kDof, true);
+        Workspace ws;
+        forward_kinematics(b, q.data(), ws);
+        py::list out;
+        for (const LimbPenetration& p : limb_penetrations(b, ws)) out.append(py::make_tuple(p.a, p.b, p.depth_mm));
+        return out;
+      }, py::arg("pose"), "[(limb a, limb b, depth mm)] of the pairs of one pose (31,) the self-intersection "
+                          "test rejects, deepest first");
 
   m.def("default_shape", [] {
     const BodyModel b = BodyModel::default_model();

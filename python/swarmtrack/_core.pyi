@@ -32,6 +32,14 @@ class BodyModel:
         """
         (n, 31) -> (n, 10, 4, 4) world_from_limb, mm
         """
+    def limb_penetrations(self, pose: typing.Any) -> list:
+        """
+        [(limb a, limb b, depth mm)] of the pairs of one pose (31,) the self-intersection test rejects, deepest first
+        """
+    def limit_violations(self, pose: typing.Any) -> list:
+        """
+        [(dof, value, lower, upper)] of each DOF of one pose (31,) outside its limits
+        """
     def markers(self, poses: typing.Any, threads: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.typing.NDArray[numpy.float64]:
         """
         (n, 31) -> (n, 15, 3) HumanEva markers, mm

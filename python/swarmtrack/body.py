@@ -76,8 +76,7 @@ class BodyModel(_core.BodyModel):
                                                        f"max {upper[d]:g} (item {63 + d}); need min <= max")
                 if motion_std[d] < 0:
                     raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} "
-                                                       f"(item {d + 1}) "
-                                                       "is negative; need std >= 0")
+                                                       f"(item {d + 1}) is negative; need std >= 0")
             lower, upper = unbounded_heading(lower, upper)
         try:
             return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)

@@ -26,17 +26,10 @@ def diagnose(body, pose) -> dict:
     """{"valid", "limits": [{dof, name, value, lower, upper}], "intersections": [{limbs, depth_mm}],
     "message"} of one pose (31,); message is "" when the pose is valid."""
     q = np.asarray(pose, dtype=float)
-    outside = [d for d in range(31) if not body.lower[d] <= q[d] <= body.upper[d]]
-    limits = [{"dof": d, "name": DOF_NAMES[d], "value": float(q[d]), "lower": float(body.lower[d]),
-               "upper": float(body.upper[d])} for d in outside]
-    intersections = []
-    if np.all(np.isfinite(q)):
-        depths = body.pair_depths(q)
-        tolerance = body.self_intersection_tolerance_mm
-        for k in np.argsort(-depths):
-            if depths[k] > tolerance:
-                a, b = body.tested_pairs[k]
-                intersections.append({"limbs": [_limb(a), _limb(b)], "depth_mm": float(depths[k])})
+    limits = [{"dof": d, "name": DOF_NAMES[d], "value": value, "lower": lower, "upper": upper}
+              for d, value, lower, upper in body.limit_violations(q)]
+    intersections = [{"limbs": [_limb(a), _limb(b)], "depth_mm": depth}
+                     for a, b, depth in (body.limb_penetrations(q) if np.all(np.isfinite(q)) else [])]
     message = body.hard_prior_failure(q)
     return {"valid": not message, "limits": limits, "intersections": intersections, "message": message}
 

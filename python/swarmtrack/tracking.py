@@ -100,11 +100,16 @@ def _jsonable(value):
 
 def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_options=None, dataset=None,
                 preset="default") -> dict:
-    """What determines a run's result (thread count does not: results are identical for any)."""
+    """What determines a run's result (thread count does not: results are identical for any). The options
+    are the preset's resolved with the given ones on top, so a preset that changes is never read back from
+    an old folder as if it were the same run."""
+    from swarmtrack.presets import preset_options
     start, stop = frame_range(seq, frames)
+    algorithm = check_algorithm(algorithm)
+    resolved = {**preset_options(preset, algorithm), **(options or {})}
     return {"dataset": dataset if dataset is not None else seq.name, "sequence": seq.name,
-            "n_cameras": len(seq.cameras), "algorithm": check_algorithm(algorithm), "seed": int(seed),
-            "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(options or {}),
+            "n_cameras": len(seq.cameras), "algorithm": algorithm, "seed": int(seed),
+            "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(resolved),
             "likelihood_options": _jsonable(likelihood_options or {}), "result_version": RESULT_VERSION}
 
 
