@@ -75,6 +75,23 @@ def test_apsopf_frame_step_matches_reference(setup):
     np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
 
 
+def test_swarm_crossover_matches_reference(setup):
+    # Crossover of body parts after each move (SwarmOptions.crossover_rate), against the reference; with
+    # rate 0 the same options give another result, so the crossover did act.
+    s = setup
+    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, crossover_rate=0.8))
+    tracker.initialise(s["start"])
+    est = tracker.step(s["obs"])
+    pbest0 = np.tile(s["start"], (50, 1))
+    r = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"],
+                        crossover_rate=0.8)
+    plain = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
+    assert est.iterations == r["iterations"]
+    np.testing.assert_allclose(est.particles, r["particles"], atol=TOL)
+    np.testing.assert_allclose(est.mean_pose, r["mean_pose"], atol=TOL)
+    assert np.abs(r["particles"] - plain["particles"]).max() > 1e-3
+
+
 def test_position_dynamics_shift_only_the_global_position(setup):
     # dynamics="first_order_position": frame 2's shift is the mean's change over frame 1 on q3-q5 only.
     s = setup

@@ -406,6 +406,9 @@ class PsoOptions:
     def clamp_fraction(self) -> float:
         ...
     @property
+    def crossover_rate(self) -> float:
+        ...
+    @property
     def dynamics(self) -> typing.Any:
         ...
     @property
@@ -459,6 +462,9 @@ class ApsoOptions:
         ...
     @property
     def clamp_fraction(self) -> float:
+        ...
+    @property
+    def crossover_rate(self) -> float:
         ...
     @property
     def dynamics(self) -> typing.Any:

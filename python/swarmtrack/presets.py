@@ -8,7 +8,9 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   (first order on every DOF lost the subject on walks; zero order lags on the turn and the run);
 - APF: P_0 = 0.7 of the learned maximum step, crossover of body parts between particles (rate 0.8), and
   a survival rate of 0.3 per layer (a sharper annealing);
-- APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again).
+- APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again),
+  and crossover of body parts at rate 0.8 after each move (the swarm gathers on one pose; crossover lets
+  a particle try another particle's best legs, arms or torso);
 - PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
   hurt on the built-in demo walk).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
@@ -22,8 +24,8 @@ PRESETS = {
     "default": {
         "pf": {},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
-        "psopf": {**_POSITION, "early_stop": False},
-        "apsopf": {**_POSITION, "early_stop": False},
+        "psopf": {**_POSITION, "early_stop": False, "crossover_rate": 0.8},
+        "apsopf": {**_POSITION, "early_stop": False, "crossover_rate": 0.8},
     },
     "paper": {"pf": {}, "apf": {}, "psopf": {}, "apsopf": {}},
 }

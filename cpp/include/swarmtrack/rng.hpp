@@ -34,7 +34,7 @@ enum class Stream : std::uint32_t {
   kResample = 2,    // systematic resampling offset
   kVelocity = 3,    // r1, r2, r3 of a PSO velocity
   kReplace = 4,     // choice of a valid particle to replace an invalid one
-  kCrossover = 5,   // APF crossover decisions
+  kCrossover = 5,   // crossover decisions (APF, swarms)
 };
 
 class CounterRng {

@@ -67,9 +67,7 @@ double AnnealedParticleFilter::beta_for_survival(const Eigen::VectorXd& loglik, 
 
 void AnnealedParticleFilter::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i,
                                        std::uint32_t layer, double* child, Workspace& ws) const {
-  // Body parts exchanged between particles: legs, arms, and thorax with head. child holds parent i on
-  // entry; the partner's parts come from the parents as they were before any crossover.
-  static const int parts[5][2] = {{6, 10}, {10, 14}, {14, 20}, {20, 26}, {26, 31}};
+  // child holds parent i on entry; the partner's parts come from the parents as they were before any crossover.
   const int n = static_cast<int>(parent_of.size());
   const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
                                Stream::kCrossover, 0, 0);
@@ -77,12 +75,12 @@ void AnnealedParticleFilter::crossover(const RowMatrixXd& source, const std::vec
   const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
   const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
                                Stream::kCrossover, 0, 1);
-  const double pick[5] = {u[2], u[3], v[0], v[1], v[2]};
+  const double pick[kBodyParts] = {u[2], u[3], v[0], v[1], v[2]};
   double offspring[kDof];
   std::copy_n(child, kDof, offspring);
-  for (int p = 0; p < 5; ++p)
+  for (int p = 0; p < kBodyParts; ++p)
     if (pick[p] < 0.5)
-      for (int d = parts[p][0]; d < parts[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
+      for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
   if (is_valid(model_, offspring, ws)) std::copy_n(offspring, kDof, child);  // keep only valid offspring
 }
 

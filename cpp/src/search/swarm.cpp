@@ -34,6 +34,7 @@ void SwarmOptions::validate() const {
   if (!(std::isfinite(p0_scale) && p0_scale > 0)) throw std::invalid_argument("p0_scale must be > 0");
   if (!(std::isfinite(clamp_fraction) && clamp_fraction > 0)) throw std::invalid_argument("clamp_fraction must be > 0");
   if (!(root_first >= 0 && root_first < 1)) throw std::invalid_argument("root_first must be in [0, 1)");
+  if (!(crossover_rate >= 0 && crossover_rate <= 1)) throw std::invalid_argument("crossover_rate must be in [0, 1]");
   if (!(stop_tolerance >= 0)) throw std::invalid_argument("stop_tolerance must be >= 0");
   if (stop_patience < 1) throw std::invalid_argument("stop_patience must be >= 1");
   if (min_iterations < 1) throw std::invalid_argument("min_iterations must be >= 1");
@@ -63,6 +64,7 @@ class SwarmTracker::Frame {
         root_iterations_(static_cast<int>(std::ceil(tracker.swarm_.root_first * tracker.swarm_.max_iterations()))) {
     const int n = tracker.swarm_.particles;
     x.resize(n, kDof), v.setZero(n, kDof), pbest.resize(n, kDof), f.resize(n), fp.resize(n);
+    if (t_.swarm_.crossover_rate > 0) last_pbest_.resize(n, kDof);
     valid.resize(static_cast<std::size_t>(n)), slot_.resize(static_cast<std::size_t>(n));
     t_.posed_.resize(static_cast<std::size_t>(n));
   }
@@ -83,7 +85,7 @@ class SwarmTracker::Frame {
 
   // The strategy's velocity rule (r: the particle's random numbers), clamped, then x += v; during a
   // hierarchical search's first stage the limbs do not move.
-  const double* move(int i, int it, const double* r, const double* gbest) {
+  const double* move(int i, int it, const double* r, const double* gbest, Workspace& ws) {
     double* xi = x.row(i).data();
     double* vi = v.row(i).data();
     t_.update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
@@ -91,7 +93,14 @@ class SwarmTracker::Frame {
       for (int d = 0; d < kDof; ++d)
         if (!is_root(d)) vi[d] = 0;
     clamp_and_move(vmax_.data(), vi, xi);
+    if (t_.swarm_.crossover_rate > 0 && it >= root_iterations_) cross_over(i, it, xi, ws);
     return xi;
+  }
+
+  // After an iteration's bests, the personal bests the next iteration's crossover reads (each thread
+  // its share; the moves that read them come after the next barrier, and no move writes them).
+  void keep_personal_best(int i) {
+    if (t_.swarm_.crossover_rate > 0) last_pbest_.row(i) = pbest.row(i);
   }
 
   // The hard prior of particles [b, e) at q; the valid ones' kinematics go to posed_[slot_[i]].
@@ -156,6 +165,25 @@ class SwarmTracker::Frame {
   std::vector<char> valid;
 
  private:
+  // Body parts of a random partner's last personal best replace particle i's, when the offspring is valid
+  // (as the APF's crossover: an invalid one keeps the particle as it moved).
+  void cross_over(int i, int it, double* xi, Workspace& ws) const {
+    const auto u = t_.rng_.uniforms(frame_, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(it),
+                                    Stream::kCrossover, 0, 0);
+    if (u[0] >= t_.swarm_.crossover_rate) return;
+    const int n = static_cast<int>(last_pbest_.rows());
+    const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
+    const auto w = t_.rng_.uniforms(frame_, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(it),
+                                    Stream::kCrossover, 0, 1);
+    const double pick[kBodyParts] = {u[2], u[3], w[0], w[1], w[2]};
+    double offspring[kDof];
+    std::copy_n(xi, kDof, offspring);
+    for (int p = 0; p < kBodyParts; ++p)
+      if (pick[p] < 0.5)
+        for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) offspring[d] = last_pbest_(partner, d);
+    if (is_valid(t_.model_, offspring, ws)) std::copy_n(offspring, kDof, xi);
+  }
+
   // At it = 0 reset to the start, scored on this frame; later the better of the two.
   void update_personal_best(int i, int it) {
     if (it == 0 || f[i] > fp[i]) std::copy_n(x.row(i).data(), kDof, pbest.row(i).data()), fp[i] = f[i];
@@ -166,6 +194,7 @@ class SwarmTracker::Frame {
   const std::uint32_t frame_;
   const int root_iterations_;  // iterations before the limbs move (hierarchical search)
   std::vector<int> slot_;  // a valid particle's kinematics are posed_[slot_[i]]
+  RowMatrixXd last_pbest_;  // the personal bests after the last iteration, for crossover
 };
 
 SwarmTracker::SwarmTracker(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const SwarmOptions& options)
@@ -189,13 +218,13 @@ void SwarmTracker::search(const PoseVector& shift, Estimate& out) {
     for (int it = 0; it < M; ++it) {
       // Every particle starts or moves, is checked against the hard prior and, if valid, scored.
       team.move_and_score(
-          it, [&](int i) { return it == 0 ? swarm.start_particle(i) : swarm.move(i, it, team.randoms(i), gbest); },
+          it, [&](int i) { return it == 0 ? swarm.start_particle(i) : swarm.move(i, it, team.randoms(i), gbest, mine.ws); },
           [&](const double* const* q, int b, int e) { swarm.check_hard_prior(q, b, e, mine); },
           [&](int b, int e) { swarm.score(b, e, it, mine); });
       // What all particles share in the next iteration's velocity rule.
       if (it + 1 < M) team.once([&] { prepare_velocity(it); });
       swarm.list_valid(mine.valid_particles);
-      team.for_share([&](int i) { swarm.replace_invalid(i, it, mine); });
+      team.for_share([&](int i) { swarm.replace_invalid(i, it, mine), swarm.keep_personal_best(i); });
       // The global best (the personal bests follow each score and replacement).
       const SwarmSchedule::Best& best = team.best(swarm.fp, swarm.pbest);
       mine.best_so_far.push_back(best.value);

@@ -115,6 +115,30 @@ def _replace_invalid(x, fallback, valid_fn, streams, frame, iteration):
     return x
 
 
+# The DOF ranges of the body parts crossover exchanges: the legs, the arms, the thorax with the head.
+BODY_PARTS = ((6, 10), (10, 14), (14, 20), (20, 26), (26, 31))
+
+
+def _cross_over(x, pbest, rate, streams, frame, iteration, valid_fn):
+    """Each particle, with probability rate, takes each body part (with probability 1/2) from a random
+    partner's personal best, when the offspring is valid."""
+    n = len(x)
+    idx = np.arange(n)
+    u = streams.uniforms(frame, idx, iteration, "crossover", 0, 0)
+    w = streams.uniforms(frame, idx, iteration, "crossover", 0, 1)
+    pick = np.concatenate([u[:, 2:], w[:, :3]], axis=1)
+    out = x.copy()
+    for i in np.flatnonzero(u[:, 0] < rate):
+        partner = min(n - 1, int(u[i, 1] * n))
+        child = x[i].copy()
+        for p, (a, b) in enumerate(BODY_PARTS):
+            if pick[i, p] < 0.5:
+                child[a:b] = pbest[partner, a:b]
+        if valid_fn(child[None])[0]:
+            out[i] = child
+    return out
+
+
 def _normalise(loglik, beta=1.0):
     w = np.exp(beta * (loglik - loglik.max()))
     return w / w.sum()
@@ -122,8 +146,9 @@ def _normalise(loglik, beta=1.0):
 
 def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, particles=50, budget=1000,
                 alpha0=0.8, beta0=0.5, p0_scale=1.0, clamp_fraction=1 / 3, early_stop=True, stop_tolerance=1e-3,
-                stop_patience=3, min_iterations=5):
-    """Algorithm 1 for one frame. Returns dict(particles=personal bests, weights, log_likelihoods,
+                stop_patience=3, min_iterations=5, crossover_rate=0.0):
+    """Algorithm 1 for one frame (crossover_rate > 0: body parts of random partners' personal bests after
+    each move, SwarmOptions.crossover_rate). Returns dict(particles=personal bests, weights, log_likelihoods,
     mean_pose, iterations, evaluations, best_per_iteration)."""
     s = Streams(seed)
     n, M = particles, budget // particles
@@ -156,6 +181,8 @@ def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_f
         v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (pbest - x) + beta * np.abs(r[:, 62:]) * (pbest[g] - x)
         v = np.clip(v, -vmax, vmax)
         x = x + v
+        if crossover_rate > 0:
+            x = _cross_over(x, pbest, crossover_rate, s, frame, it + 1, valid_fn)
         x = _replace_invalid(x, pbest, valid_fn, s, frame, it + 1)
     w = _normalise(fp)
     return dict(particles=pbest, weights=w, log_likelihoods=fp, mean_pose=w @ pbest, iterations=len(best),

@@ -18,6 +18,10 @@ struct SwarmOptions {
   // included) only the global pose (q0-q5) and the thorax (q26-q27) are spread and move; the limbs stay
   // at the last frame's personal bests until then (0: off, the paper's search).
   double root_first = 0;
+  // Crossover of body parts (as the APF's): after each move, with this probability, each body part of
+  // the particle (kBodyPartDofs) is, with probability 1/2, replaced by that part of a random partner's
+  // personal best as it stood after the last iteration (0: off, the paper's search).
+  double crossover_rate = 0;
   // Stop when the global best log-likelihood improved by less than stop_tolerance over the last
   // stop_patience iterations (never before min_iterations).
   bool early_stop = false;
