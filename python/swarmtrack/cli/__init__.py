@@ -10,7 +10,7 @@ import sys
 
 from swarmtrack.errors import FormatError
 
-SUBCOMMANDS = ("synth", "check", "track", "compare", "demo", "bench")
+SUBCOMMANDS = ("synth", "check", "track", "compare", "demo", "bench", "fetch-models")
 
 
 class UserError(Exception):
@@ -23,9 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in SUBCOMMANDS:
         try:
-            module = importlib.import_module(f"swarmtrack.cli.{name}")
+            module = importlib.import_module(f"swarmtrack.cli.{name.replace('-', '_')}")
         except ModuleNotFoundError as exc:
-            if exc.name != f"swarmtrack.cli.{name}":
+            if exc.name != f"swarmtrack.cli.{name.replace('-', '_')}":
                 raise
             continue
         p = module.add_parser(sub)
