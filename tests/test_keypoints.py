@@ -192,3 +192,15 @@ def test_opencv_runtime_gives_the_landmarks_that_litert_gives():
     a = models.TfliteModel(path, runtime="litert").run(x)
     b = models.TfliteModel(path, runtime="opencv").run(x)
     np.testing.assert_allclose(a["Identity"], b["Identity"], atol=0.05)
+
+
+def test_heatmap_refinement_moves_confident_landmarks_to_the_peak():
+    heatmap = np.full((64, 64, 39), -10.0)
+    rows, cols = np.mgrid[0:64, 0:64]
+    heatmap[..., 0] = 8 - ((cols - 20.0) ** 2 + (rows - 30.0) ** 2)       # landmark 0 peaks at column 20, row 30
+    xy = np.full((39, 2), 100.0)
+    xy[0] = [21 * 4 + 1, 29 * 4 + 3]                                     # the regression is a cell off
+    out = kp._refine_from_heatmap(xy, heatmap)
+    # 4 crop pixels per heatmap cell; the 7 x 7 window around the start cuts the peak's tail a little.
+    np.testing.assert_allclose(out[0], [80, 120], atol=0.5)
+    np.testing.assert_array_equal(out[1:], xy[1:])                        # no confident heatmap: unchanged

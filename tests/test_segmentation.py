@@ -32,6 +32,11 @@ def test_crops_map_to_the_image_through_their_affine():
     assert not PersonMasks(crops[:, :1] // 3, affines[:, :1], [(200, 150)])(0)[0].any()
     with pytest.raises(IndexError, match="out of range"):
         pm(2)
+    half = pm.rescaled([(100, 75)])(0)[0]                            # the tracker's half resolution
+    ys, xs = np.nonzero(half)
+    assert half.shape == (75, 100) and (xs.min(), xs.max(), ys.min(), ys.max()) == (21, 52, 26, 57)
+    with pytest.raises(ValueError, match="sizes for"):
+        pm.rescaled([(1, 1), (2, 2)])
 
 
 def test_person_masks_reject_bad_input():

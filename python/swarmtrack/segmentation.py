@@ -51,6 +51,18 @@ class PersonMasks:
         return cls(keypoints.crop_masks, keypoints.affines, [(c.width, c.height) for c in cameras], threshold,
                    "pose", keypoints.seconds)
 
+    def rescaled(self, sizes) -> "PersonMasks":
+        """The same masks for images resized to sizes [(width, height)] per view (e.g. the tracker's
+        working resolution), pixel centres kept aligned."""
+        if len(sizes) != len(self.sizes):
+            raise ValueError(f"PersonMasks.rescaled: {len(sizes)} sizes for {len(self.sizes)} views")
+        affines = self.affines.copy()
+        for v, ((w0, h0), (w1, h1)) in enumerate(zip(self.sizes, sizes)):
+            S = np.array([[w1 / w0, 0, 0.5 * (w1 / w0 - 1)], [0, h1 / h0, 0.5 * (h1 / h0 - 1)], [0, 0, 1]])
+            A = np.concatenate([affines[v], np.broadcast_to([0, 0, 1.0], affines[v].shape[:-2] + (1, 3))], -2)
+            affines[v] = (S @ A)[..., :2, :]
+        return PersonMasks(self.crops, affines, sizes, self.threshold, self.source, self.seconds)
+
     @property
     def n_frames(self) -> int:
         return self.crops.shape[1]
