@@ -204,3 +204,46 @@ def test_heatmap_refinement_moves_confident_landmarks_to_the_peak():
     # 4 crop pixels per heatmap cell; the 7 x 7 window around the start cuts the peak's tail a little.
     np.testing.assert_allclose(out[0], [80, 120], atol=0.5)
     np.testing.assert_array_equal(out[1:], xy[1:])                        # no confident heatmap: unchanged
+
+
+def test_left_right_swaps_are_undone_by_the_views_majority(cameras):
+    rng = np.random.default_rng(4)
+    T = 3
+    points = rng.uniform([-300, -300, 0], [300, 300, 1700], size=(T, 33, 3))
+    uv = _project_all(cameras, points)                                  # (4, T, 33, 2)
+    conf = np.full(uv.shape[:-1], 0.9)
+    (legs_l, legs_r), (arms_l, arms_r) = kp._side_groups()
+    assert kp.LANDMARK_NAMES[legs_l[0]] == "left_hip" and kp.LANDMARK_NAMES[legs_r[0]] == "right_hip"
+    assert len(arms_l) == 6 and len(legs_l) == 5
+    bad = uv.copy()
+    bad[2, 1, legs_l + legs_r] = uv[2, 1, legs_r + legs_l]              # view 3 swapped the legs in frame 1
+    bad[0, 2, arms_l + arms_r] = uv[0, 2, arms_r + arms_l]              # view 1 swapped the arms in frame 2
+    fixed, fconf, swapped = kp.fix_left_right(cameras, bad, conf)
+    np.testing.assert_allclose(fixed, uv)
+    assert swapped.sum() == 2 and swapped[2, 1, 0] and swapped[0, 2, 1]
+    np.testing.assert_array_equal(fconf, conf)
+    same, _, none = kp.fix_left_right(cameras, uv, conf)
+    np.testing.assert_allclose(same, uv)
+    assert not none.any()
+
+
+def test_keypoint_peer_reports_zero_distance_for_landmarks_on_our_joints(cameras, body):
+    rng = np.random.default_rng(5)
+    T = 4
+    poses = np.repeat(body.default_pose()[None], T, axis=0)
+    poses[:, 3] += rng.normal(size=T) * 100
+    poses[:, 2] = rng.uniform(-np.pi, np.pi, T)
+    ours = kp.model_points(body, poses)                                  # (T, 13, 3)
+    landmarks = np.zeros((T, 33, 3))
+    for k, (lms, _) in enumerate(kp.PEER_JOINTS.values()):
+        landmarks[:, list(lms)] = ours[:, k:k + 1]
+    uv = _project_all(cameras, landmarks)
+    conf = np.full(uv.shape[:-1], 0.9)
+    conf[:, :, [0, 1, 2, 3, 4, 5, 6, 9, 10] + list(range(17, 23)) + list(range(29, 33))] = 0   # not placed
+    found = kp.Keypoints2D(uv, conf, np.ones((4, T)), np.zeros((4, T), bool), seconds=1.0, runtime="fake")
+    out = kp.keypoint_peer(None, cameras, body, poses, keypoints=found)
+    assert out["distance"]["mean_mm"] == pytest.approx(0, abs=0.1) and out["distance"]["compared"] == 13 * T
+    assert out["detection_rate"] == [1.0] * 4 and out["reprojection_px"]["median"] < 0.01
+    assert out["triangulated_fraction"] == 1.0 and out["runtime"] == "fake" and out["left_right_swaps"] == [0] * 4
+    import json
+    json.dumps(out)                                                      # JSON-ready for result.json

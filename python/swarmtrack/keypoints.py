@@ -439,6 +439,55 @@ def triangulate(cameras, uv, confidence, min_confidence=0.5, min_views=2, max_er
     return X.reshape(*shape, 3), err.reshape(V, *shape), views.reshape(shape)
 
 
+def _side_groups():
+    """(left, right) landmark indices of the legs and of the arms, paired by name."""
+    groups = []
+    for parts in (("hip", "knee", "ankle", "heel", "foot_index"),
+                  ("shoulder", "elbow", "wrist", "pinky", "index", "thumb")):
+        left = [i for i, n in enumerate(LANDMARK_NAMES) if n.startswith("left_") and n[5:] in parts]
+        groups.append((left, [LANDMARK_NAMES.index("right_" + LANDMARK_NAMES[i][5:]) for i in left]))
+    return groups
+
+
+def fix_left_right(cameras, uv, confidence, min_confidence=0.5, cap_px=None):
+    """Undo left/right swaps of a view's legs or arms (a detector seeing a person from behind often swaps them).
+
+    uv (V, T, 33, 2), confidence (V, T, 33). Per frame and limb group, every labelling of the views
+    (each view as it is or swapped) is triangulated; the one with the least mean reprojection error (each
+    error capped at cap_px, default 5% of the image height) wins, and of it and its mirror image the one
+    that keeps more views as the detector gave them. Returns new (uv, confidence, swapped (V, T, 2) bool)
+    with swapped[..., 0] the legs and [..., 1] the arms. Costs 2^(V-1) triangulations per frame and group.
+    """
+    import itertools
+    uv = np.array(uv, dtype=float)
+    confidence = np.array(confidence, dtype=float)
+    V, T = confidence.shape[:2]
+    cap = cap_px if cap_px is not None else 0.05 * float(np.median([c.height for c in cameras]))
+    combos = np.array([(0,) + c for c in itertools.product((0, 1), repeat=V - 1)], bool)   # (C, V)
+    swapped = np.zeros((V, T, 2), bool)
+    for g, (left, right) in enumerate(_side_groups()):
+        pts = left + right
+        mirror = right + left
+        for t in range(T):
+            u = np.where(combos[:, :, None, None], uv[None, :, t, mirror], uv[None, :, t, pts])   # (C, V, P, 2)
+            c = np.where(combos[:, :, None], confidence[None, :, t, mirror], confidence[None, :, t, pts])
+            _, err, _ = triangulate(cameras, u.transpose(1, 0, 2, 3), c.transpose(1, 0, 2), min_confidence)
+            e = np.minimum(err, cap)                                                             # (V, C, P)
+            seen = np.isfinite(e)
+            if not seen.any():
+                continue
+            cost = np.where(seen.any((0, 2)), np.nansum(e, (0, 2)) / np.maximum(seen.sum((0, 2)), 1), np.inf)
+            best = combos[int(np.argmin(cost))]
+            if best.sum() > V / 2:
+                best = ~best                                  # the mirror labelling: fewer views changed
+            for v in np.flatnonzero(best):
+                uv[v, t, pts], uv[v, t, mirror] = uv[v, t, mirror].copy(), uv[v, t, pts].copy()
+                confidence[v, t, pts], confidence[v, t, mirror] = (confidence[v, t, mirror].copy(),
+                                                                   confidence[v, t, pts].copy())
+                swapped[v, t, g] = True
+    return uv, confidence, swapped
+
+
 def _dlt(cameras, P, u, x, w, min_views):
     """Solve every point from its weighted views; (points (n, 3), reprojection error (V, n))."""
     V, n = w.shape
@@ -483,16 +532,18 @@ def model_points(body, poses) -> np.ndarray:
 
 @dataclass
 class PeerDistance:
-    """Mean 3D distance (mm) of our joints to the keypoint peer's: overall, per joint, per frame (NaN where
-    the peer has no point), and the number of (frame, joint) pairs that were compared."""
+    """3D distance (mm) of our joints to the keypoint peer's: mean and median over all (frame, joint) pairs,
+    mean per joint and per frame (NaN where the peer has no point), and how many pairs were compared."""
     mean_mm: float
+    median_mm: float
     per_joint_mm: dict
     per_frame_mm: np.ndarray
     compared: int
 
     def to_dict(self):
         nan = lambda x: None if not np.isfinite(x) else round(float(x), 1)   # noqa: E731 - JSON has no NaN
-        return {"mean_mm": nan(self.mean_mm), "per_joint_mm": {k: nan(v) for k, v in self.per_joint_mm.items()},
+        return {"mean_mm": nan(self.mean_mm), "median_mm": nan(self.median_mm),
+                "per_joint_mm": {k: nan(v) for k, v in self.per_joint_mm.items()},
                 "per_frame_mm": [nan(x) for x in self.per_frame_mm], "compared": int(self.compared)}
 
 
@@ -509,7 +560,8 @@ def peer_distance(body, poses, peer_landmarks) -> PeerDistance:
         per_joint = {n: float(np.nanmean(d[:, k])) if seen[:, k].any() else float("nan")
                      for k, n in enumerate(PEER_JOINT_NAMES)}
     mean = float(d[seen].mean()) if seen.any() else float("nan")
-    return PeerDistance(mean, per_joint, per_frame, int(seen.sum()))
+    median = float(np.median(d[seen])) if seen.any() else float("nan")
+    return PeerDistance(mean, median, per_joint, per_frame, int(seen.sum()))
 
 
 def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.5, max_error=MAX_ERROR,
@@ -525,7 +577,8 @@ def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.
     """
     kp = keypoints or detect_keypoints(frames, cameras, n_frames=n_frames, **detect_options)
     height = float(np.median([c.height for c in cameras]))
-    X, err, _ = triangulate(cameras, kp.uv, kp.confidence, min_confidence, max_error_px=max_error * height)
+    uv, conf, swapped = fix_left_right(cameras, kp.uv, kp.confidence, min_confidence)
+    X, err, _ = triangulate(cameras, uv, conf, min_confidence, max_error_px=max_error * height)
     dist = peer_distance(body, poses, X)
     idx = sorted({i for lm, _ in PEER_JOINTS.values() for i in lm})
     e = err[:, :, idx]
@@ -540,6 +593,7 @@ def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.
                             "per_view_median": [fin(np.nanmedian(x)) if np.isfinite(x).any() else None
                                                 for x in e]},
         "triangulated_fraction": round(float(np.isfinite(peer_points(X)).all(-1).mean()), 3),
+        "left_right_swaps": [int(x) for x in swapped.any(-1).sum(-1)],
         "distance": dist.to_dict(),
         "seconds": round(kp.seconds, 2),
         "ms_per_view_frame": round(1000 * kp.seconds / max(V * T, 1), 1),
