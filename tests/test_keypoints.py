@@ -245,5 +245,8 @@ def test_keypoint_peer_reports_zero_distance_for_landmarks_on_our_joints(cameras
     assert out["distance"]["mean_mm"] == pytest.approx(0, abs=0.1) and out["distance"]["compared"] == 13 * T
     assert out["detection_rate"] == [1.0] * 4 and out["reprojection_px"]["median"] < 0.01
     assert out["triangulated_fraction"] == 1.0 and out["runtime"] == "fake" and out["left_right_swaps"] == [0] * 4
+    lengths = np.asarray(body.lengths)
+    assert out["bone_length_mm"]["left_shin"]["median"] == pytest.approx(lengths[3], abs=0.1)   # knee to ankle
+    assert out["bone_length_mm"]["left_shin"]["std"] == pytest.approx(0, abs=0.1)
     import json
     json.dumps(out)                                                      # JSON-ready for result.json

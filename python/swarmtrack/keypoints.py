@@ -564,6 +564,36 @@ def peer_distance(body, poses, peer_landmarks) -> PeerDistance:
     return PeerDistance(mean, median, per_joint, per_frame, int(seen.sum()))
 
 
+BONES = {"left_thigh": ("left_hip", "left_knee"), "right_thigh": ("right_hip", "right_knee"),
+         "left_shin": ("left_knee", "left_ankle"), "right_shin": ("right_knee", "right_ankle"),
+         "left_upper_arm": ("left_shoulder", "left_elbow"), "right_upper_arm": ("right_shoulder", "right_elbow"),
+         "left_forearm": ("left_elbow", "left_wrist"), "right_forearm": ("right_elbow", "right_wrist"),
+         "hip_width": ("left_hip", "right_hip"), "shoulder_width": ("left_shoulder", "right_shoulder")}
+
+
+def bone_lengths(points) -> dict:
+    """The peer's segment lengths over the frames, from triangulated landmarks (T, 33, 3): {bone: (median,
+    standard deviation) mm}. A rigid bone's spread measures the peer's own noise; the medians are a
+    measurement of the subject's size (e.g. to start a shape estimate)."""
+    p = peer_points(points)
+    out = {}
+    for bone, (a, b) in BONES.items():
+        d = np.linalg.norm(p[:, PEER_JOINT_NAMES.index(a)] - p[:, PEER_JOINT_NAMES.index(b)], axis=-1)
+        d = d[np.isfinite(d)]
+        out[bone] = (float(np.median(d)), float(np.std(d))) if len(d) else (float("nan"), float("nan"))
+    return out
+
+
+def triangulate_keypoints(cameras, keypoints, min_confidence=0.5, max_error=MAX_ERROR):
+    """detect_keypoints' result -> (landmarks (T, 33, 3) mm, reprojection error (V, T, 33) px, left/right
+    swaps undone (V, T, 2)): fix_left_right, then triangulate dropping views farther than max_error x
+    the image height."""
+    height = float(np.median([c.height for c in cameras]))
+    uv, conf, swapped = fix_left_right(cameras, keypoints.uv, keypoints.confidence, min_confidence)
+    X, err, _ = triangulate(cameras, uv, conf, min_confidence, max_error_px=max_error * height)
+    return X, err, swapped
+
+
 def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.5, max_error=MAX_ERROR,
                   keypoints=None, **detect_options) -> dict:
     """Everything the report needs in one call: detection per view, triangulation and the distance to ours.
@@ -572,13 +602,12 @@ def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.
     (triangulate's max_error_px). keypoints: a detect_keypoints result to reuse (e.g. the one that gave the
     masks) instead of detecting again.
 
-    Returns a JSON-ready dict: per-view detection rate, reprojection error (median and mean px), the peer
-    distance (PeerDistance.to_dict()), cost (seconds, per view-frame), the runtime used and the models.
+    Returns a JSON-ready dict: per-view detection rate, reprojection error (median and mean px), left/right
+    swaps undone per view, the peer's bone lengths (median and spread), the distance to ours
+    (PeerDistance.to_dict()), cost (seconds, per view-frame), the runtime used and the models.
     """
     kp = keypoints or detect_keypoints(frames, cameras, n_frames=n_frames, **detect_options)
-    height = float(np.median([c.height for c in cameras]))
-    uv, conf, swapped = fix_left_right(cameras, kp.uv, kp.confidence, min_confidence)
-    X, err, _ = triangulate(cameras, uv, conf, min_confidence, max_error_px=max_error * height)
+    X, err, swapped = triangulate_keypoints(cameras, kp, min_confidence, max_error)
     dist = peer_distance(body, poses, X)
     idx = sorted({i for lm, _ in PEER_JOINTS.values() for i in lm})
     e = err[:, :, idx]
@@ -594,6 +623,7 @@ def keypoint_peer(frames, cameras, body, poses, n_frames=None, min_confidence=0.
                                                 for x in e]},
         "triangulated_fraction": round(float(np.isfinite(peer_points(X)).all(-1).mean()), 3),
         "left_right_swaps": [int(x) for x in swapped.any(-1).sum(-1)],
+        "bone_length_mm": {b: {"median": fin(m), "std": fin(sd)} for b, (m, sd) in bone_lengths(X).items()},
         "distance": dist.to_dict(),
         "seconds": round(kp.seconds, 2),
         "ms_per_view_frame": round(1000 * kp.seconds / max(V * T, 1), 1),
