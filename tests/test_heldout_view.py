@@ -86,8 +86,10 @@ def test_held_out_views_tracks_without_the_scored_camera(scene):
         assert held not in seen[int(h) - 1]
         assert r["tracked_with"] == [v for v in (1, 2, 3, 4) if v != int(h)]
         assert r["per_frame"] == [1.0, 1.0, 1.0]
-    wrong = held_out_views(seq, lambda sub: truth + np.r_[0, 0, 0, 300.0, np.zeros(27)], views=[0])
+    wrong = held_out_views(seq, lambda sub: truth + np.r_[0, 0, 0, 300.0, np.zeros(27)], views=[0],
+                           all_view_poses=truth)
     assert wrong["views"]["1"]["mean_iou"] < out["views"]["1"]["mean_iou"] - 0.3
+    assert list(wrong["views"]) == ["1"] and wrong["views"]["1"]["in_sample_mean_iou"] == 1.0
     assert out["mean_iou"] == pytest.approx(np.mean([r["mean_iou"] for r in out["views"].values()]), abs=1e-4)
 
 

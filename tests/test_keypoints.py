@@ -162,6 +162,8 @@ def test_tracking_loop_detects_once_and_drops_a_view_that_strays(cameras):
     X = kp.triangulate(cameras, out.uv, out.confidence)[0]
     np.testing.assert_allclose(X, points, atol=1e-3)
     np.testing.assert_allclose(out.detection_rate(), [1, 1, 1, 0.6])   # view 3 strays in frames 2 and 4
+    assert out.crop_masks.shape == (4, T, 256, 256) and np.isnan(out.affines[3, 2]).all()
+    assert kp.detect_keypoints(frames, cameras, n_frames=2, detector=fake, keep_masks=False).crop_masks is None
     with pytest.raises(ValueError, match="n_frames"):
         kp.detect_keypoints(frames, cameras, detector=fake)
 
@@ -181,6 +183,12 @@ def test_networks_run_on_a_blank_image():
     lm = det.landmarks(img, np.array([135, 240, 300, 0.0]))
     assert lm.uv.shape == (33, 2) and lm.confidence.shape == (33,) and lm.mask.shape == (256, 256)
     assert lm.score < kp.MIN_PRESENCE
+
+
+@needs_models
+def test_opencv_cannot_run_the_detector_and_says_what_to_install():
+    with pytest.raises(ValueError, match="ai-edge-litert"):
+        kp.PoseDetector(runtime="opencv")
 
 
 @needs_models

@@ -105,16 +105,18 @@ def views_subset(seq, views):
         metadata={**seq.metadata, "views": views})
 
 
-def held_out_views(seq, track_fn, masks=None, views=None, body=None, progress=None) -> dict:
+def held_out_views(seq, track_fn, masks=None, views=None, body=None, all_view_poses=None, progress=None) -> dict:
     """For each held-out view h: poses = track_fn(sequence without camera h), then the IoU per frame of
     the model in camera h with h's foreground.
 
     track_fn(sub_sequence) -> (T, 31) poses, one per frame of the sequence (the integrator's tracker).
     masks: callable t -> list over all cameras of foreground masks (default the sequence's own `masks`);
     views: which cameras to hold out (default all). body: the model to draw (default seq.body; give the
-    fitted subject when the tracker estimated its shape). Returns a JSON-ready dict:
-    {"views": {"1": {"mean_iou", "median_iou", "min_iou", "per_frame", "seconds"}, ...}, "mean_iou"}
-    with cameras numbered from 1 as in the report.
+    fitted subject when the tracker estimated its shape). all_view_poses: the track with every camera, if
+    at hand; each view then also reports "in_sample_mean_iou", the same view scored on a track that saw it
+    (the gap between the two is what the held-out view adds). Returns a JSON-ready dict:
+    {"views": {"1": {"mean_iou", "median_iou", "min_iou", "per_frame", "tracked_with", "seconds"}, ...},
+    "mean_iou"} with cameras numbered from 1 as in the report.
     """
     masks = masks or seq.masks
     if masks is None:
@@ -124,6 +126,7 @@ def held_out_views(seq, track_fn, masks=None, views=None, body=None, progress=No
                          f"{len(seq.cameras)}")
     views = range(len(seq.cameras)) if views is None else views
     body = body or seq.body
+    fin = lambda x: None if not np.isfinite(x) else round(float(x), 4)      # noqa: E731 - JSON has no NaN
     result = {}
     for h in views:
         start = time.perf_counter()
@@ -132,13 +135,15 @@ def held_out_views(seq, track_fn, masks=None, views=None, body=None, progress=No
         if poses.shape != (len(seq), 31):
             raise ValueError(f"track_fn returned poses of shape {poses.shape}, expected ({len(seq)}, 31)")
         iou = silhouette_iou(body, poses, seq.cameras[h], lambda t: masks(t)[h])
-        fin = lambda x: None if not np.isfinite(x) else round(float(x), 4)   # noqa: E731 - JSON has no NaN
         result[str(h + 1)] = {"mean_iou": fin(np.nanmean(iou)) if np.isfinite(iou).any() else None,
                               "median_iou": fin(np.nanmedian(iou)) if np.isfinite(iou).any() else None,
                               "min_iou": fin(np.nanmin(iou)) if np.isfinite(iou).any() else None,
                               "per_frame": [fin(x) for x in iou],
                               "tracked_with": [v + 1 for v in others],
                               "seconds": round(time.perf_counter() - start, 2)}
+        if all_view_poses is not None:
+            seen = silhouette_iou(body, all_view_poses, seq.cameras[h], lambda t: masks(t)[h])
+            result[str(h + 1)]["in_sample_mean_iou"] = fin(np.nanmean(seen)) if np.isfinite(seen).any() else None
         if progress:
             progress(h)
     means = [r["mean_iou"] for r in result.values() if r["mean_iou"] is not None]

@@ -289,12 +289,13 @@ def _select_subject(cameras, candidates, anchor=None):
 
 
 def detect_keypoints(frames, cameras, n_frames=None, detector=None, folder=None, threads=2, runtime=None,
-                     progress=None) -> Keypoints2D:
+                     keep_masks=True, progress=None) -> Keypoints2D:
     """BlazePose landmarks of the subject in every view and frame.
 
     frames: a callable t -> list over views of images (RGB uint8 (H, W, 3) or greyscale), e.g. a
     Sequence's `images`, with n_frames given; or a sequence of such lists. cameras: one swarmtrack Camera per
-    view, in the images' pixels.
+    view, in the images' pixels. keep_masks: keep the person segmentation (64 KB per view-frame) for
+    swarmtrack.segmentation; without it crop_masks and affines are None.
     """
     import time
     if callable(frames):
@@ -309,8 +310,8 @@ def detect_keypoints(frames, cameras, n_frames=None, detector=None, folder=None,
     conf = np.zeros((V, n_frames, N_LANDMARKS))
     score = np.zeros((V, n_frames))
     detected = np.zeros((V, n_frames), bool)
-    crop_masks = np.zeros((V, n_frames, LANDMARK_SIZE, LANDMARK_SIZE), np.uint8)
-    affines = np.full((V, n_frames, 2, 3), np.nan)
+    crop_masks = np.zeros((V, n_frames, LANDMARK_SIZE, LANDMARK_SIZE), np.uint8) if keep_masks else None
+    affines = np.full((V, n_frames, 2, 3), np.nan) if keep_masks else None
     rois = [None] * V
     anchor = None
     start = time.perf_counter()
@@ -370,7 +371,8 @@ def detect_keypoints(frames, cameras, n_frames=None, detector=None, folder=None,
             anchor = X if np.isfinite(X).all() else anchor
         for v, lm in found.items():
             uv[v, t], conf[v, t], score[v, t] = lm.uv, lm.confidence, lm.score
-            crop_masks[v, t], affines[v, t] = lm.mask, lm.affine
+            if keep_masks:
+                crop_masks[v, t], affines[v, t] = lm.mask, lm.affine
             rois[v] = lm.next_roi
         if progress:
             progress()
