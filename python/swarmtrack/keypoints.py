@@ -9,7 +9,8 @@ Per view, as MediaPipe does: the person detector (224 x 224, letterboxed) gives 
 and a scale point; the landmark network (256 x 256) runs on the rotated square region around it; later
 frames take their region from the previous frame's landmarks and call the detector only when the person is
 lost. With several people in a view (a bystander), the one whose hip centre agrees with the other views
-(triangulated) is the subject.
+(triangulated) is the subject. Before triangulating, `fix_left_right` undoes a view's mirrored labelling
+of legs or arms. docs/evidence.md has the measured detection rate, errors and costs on a real recording.
 """
 from __future__ import annotations
 
@@ -51,7 +52,7 @@ MIN_HEATMAP_CONFIDENCE = 0.5
 ROI_SCALE = 1.25               # the region is 1.25 x the person circle's diameter
 DETECTION_AGREE = 0.5          # a detection agrees with a 3D hip centre within this x its person circle's radius
 MAX_ERROR = 0.02               # keypoint_peer: a view farther than 2% of the image height is an outlier
-UNDISTORT_ITERATIONS = 30      # enough for 1e-9 on lenses like the demo's (k1 about -0.05)
+UNDISTORT_ITERATIONS = 30      # the demo's lenses (k1 about -0.05) invert to 1e-12 px over the whole image
 LANDMARK_AGREE = 0.5           # a view's landmarks agree with the others within this x its torso length
 
 

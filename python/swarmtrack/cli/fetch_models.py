@@ -5,6 +5,16 @@ import argparse
 
 from swarmtrack import models
 
+EPILOG = """\
+The cache folder is $SWARMTRACK_MODELS, else ~/.cache/swarmtrack/models. The pose detector needs
+ai-edge-litert (pip install 'swarmtrack[models]'); without it OpenCV runs the other two, slower.
+
+examples:
+  swarmtrack fetch-models
+  swarmtrack fetch-models --wheel mediapipe-0.10.14-cp311-cp311-manylinux_2_17_x86_64.manylinux2014_x86_64.whl
+  SWARMTRACK_MODELS=/data/models swarmtrack fetch-models
+"""
+
 
 def add_parser(sub):
     p = sub.add_parser(
@@ -14,8 +24,7 @@ def add_parser(sub):
                     "networks (.tflite), check their SHA-256 and keep them in the cache folder. Licence: "
                     f"{models.LICENCE}.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="The cache folder is $SWARMTRACK_MODELS, else ~/.cache/swarmtrack/models. Run the models faster "
-               "with ai-edge-litert: pip install 'swarmtrack[models]'.")
+        epilog=EPILOG)
     p.add_argument("--dir", default=None, metavar="DIR", help="where to put the models (default the cache folder)")
     p.add_argument("--wheel", default=None, metavar="FILE",
                    help=f"take the models from this already downloaded {models.WHEEL_PACKAGE} wheel")
