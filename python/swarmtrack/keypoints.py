@@ -14,7 +14,8 @@ of legs or arms. docs/evidence.md has the measured detection rate, errors and co
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -226,7 +227,6 @@ class Keypoints2D:
     affines: np.ndarray = None
     seconds: float = 0.0
     runtime: str = ""
-    extra: dict = field(default_factory=dict)
 
     def detection_rate(self, min_confidence=0.5):
         """(V,) fraction of frames in which the view has the subject (person score >= 0.5 and at least
@@ -298,7 +298,6 @@ def detect_keypoints(frames, cameras, n_frames=None, detector=None, folder=None,
     view, in the images' pixels. keep_masks: keep the person segmentation (64 KB per view-frame) for
     swarmtrack.segmentation; without it crop_masks and affines are None.
     """
-    import time
     if callable(frames):
         if n_frames is None:
             raise ValueError("detect_keypoints: n_frames is needed when frames is a function")
