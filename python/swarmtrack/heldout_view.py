@@ -3,8 +3,8 @@
 Without ground truth, a view the tracker never saw is an honest witness: the body model posed by the
 tracker and projected into that camera should cover the person's foreground there. `silhouette_iou` is the
 per-frame intersection over union of the projected model (its 10 truncated cones, filled) and that
-view's foreground mask;
-`held_out_views` runs a tracking callback once per choice of held-out view and scores each.
+view's foreground mask; `held_out_views` runs a tracking callback once per choice of held-out view and
+scores each. docs/evidence.md says what the numbers mean on a real recording.
 """
 from __future__ import annotations
 
