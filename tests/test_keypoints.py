@@ -62,8 +62,8 @@ def test_joint_mapping_and_peer_distance(body):
     assert ours.shape == (1, 13, 3) and kp.PEER_JOINT_NAMES[0] == "left_hip"
     np.testing.assert_allclose(ours[0, 0], joints[JOINT_NAMES.index("left_hip")])
     head = kp.PEER_JOINT_NAMES.index("head")
-    np.testing.assert_allclose(ours[0, head], joints[[JOINT_NAMES.index("neck"), JOINT_NAMES.index("head_top")]]
-                               .mean(0))
+    neck, top = joints[JOINT_NAMES.index("neck")], joints[JOINT_NAMES.index("head_top")]
+    np.testing.assert_allclose(ours[0, head], neck + kp.HEAD_EARS * (top - neck))
     # A peer whose landmarks sit exactly on our joints (ears both at the head centre), then 10 mm off.
     landmarks = np.full((2, 33, 3), np.nan)
     for k, (lms, _) in enumerate(kp.PEER_JOINTS.values()):

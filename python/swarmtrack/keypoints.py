@@ -30,16 +30,19 @@ LANDMARK_NAMES = (
     "left_thumb", "right_thumb", "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle",
     "right_ankle", "left_heel", "right_heel", "left_foot_index", "right_foot_index")
 N_LANDMARKS = 33
-# Joints both skeletons define: name -> (BlazePose landmarks averaged, our joint centres averaged).
-# "head": the ears' midpoint against the middle of our neck and head top (both near the skull's centre).
+# Joints both skeletons define: name -> (BlazePose landmarks averaged, our joint centres with weights).
+# "head": the ears' midpoint against the point 70% of the way from our neck to our head top. The model's
+# head cone starts at the shoulder line, so its middle is at the jaw; the ears sit higher (on the demo
+# 159 mm above the torso top of a 230 mm head, i.e. 0.69).
+HEAD_EARS = 0.7
 PEER_JOINTS = {
-    "left_hip": ((23,), ("left_hip",)), "right_hip": ((24,), ("right_hip",)),
-    "left_knee": ((25,), ("left_knee",)), "right_knee": ((26,), ("right_knee",)),
-    "left_ankle": ((27,), ("left_ankle",)), "right_ankle": ((28,), ("right_ankle",)),
-    "left_shoulder": ((11,), ("left_shoulder",)), "right_shoulder": ((12,), ("right_shoulder",)),
-    "left_elbow": ((13,), ("left_elbow",)), "right_elbow": ((14,), ("right_elbow",)),
-    "left_wrist": ((15,), ("left_wrist",)), "right_wrist": ((16,), ("right_wrist",)),
-    "head": ((7, 8), ("neck", "head_top")),
+    "left_hip": ((23,), {"left_hip": 1.0}), "right_hip": ((24,), {"right_hip": 1.0}),
+    "left_knee": ((25,), {"left_knee": 1.0}), "right_knee": ((26,), {"right_knee": 1.0}),
+    "left_ankle": ((27,), {"left_ankle": 1.0}), "right_ankle": ((28,), {"right_ankle": 1.0}),
+    "left_shoulder": ((11,), {"left_shoulder": 1.0}), "right_shoulder": ((12,), {"right_shoulder": 1.0}),
+    "left_elbow": ((13,), {"left_elbow": 1.0}), "right_elbow": ((14,), {"right_elbow": 1.0}),
+    "left_wrist": ((15,), {"left_wrist": 1.0}), "right_wrist": ((16,), {"right_wrist": 1.0}),
+    "head": ((7, 8), {"neck": 1.0 - HEAD_EARS, "head_top": HEAD_EARS}),
 }
 PEER_JOINT_NAMES = tuple(PEER_JOINTS)
 
@@ -528,7 +531,7 @@ def model_points(body, poses) -> np.ndarray:
     from swarmtrack.body import JOINT_NAMES
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     j = np.asarray(body.joint_centres(np.ascontiguousarray(poses)))
-    return np.stack([j[:, [JOINT_NAMES.index(n) for n in ours], :].mean(1) for _, ours in PEER_JOINTS.values()],
+    return np.stack([sum(w * j[:, JOINT_NAMES.index(n)] for n, w in ours.items()) for _, ours in PEER_JOINTS.values()],
                     axis=1)
 
 
