@@ -75,16 +75,16 @@ def test_apsopf_frame_step_matches_reference(setup):
     np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
 
 
-def test_swarm_crossover_matches_reference(setup):
-    # Crossover of body parts after each move (SwarmOptions.crossover_rate), against the reference; with
-    # rate 0 the same options give another result, so the crossover did act.
+@pytest.mark.parametrize("options", [{"crossover_rate": 0.8}, {"neighbours": 2}])
+def test_swarm_variants_match_reference(setup, options):
+    # Crossover of body parts after each move and the ring topology (SwarmOptions), against the
+    # reference; without them the same seed gives another result, so the variant did act.
     s = setup
-    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, crossover_rate=0.8))
+    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, **options))
     tracker.initialise(s["start"])
     est = tracker.step(s["obs"])
     pbest0 = np.tile(s["start"], (50, 1))
-    r = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"],
-                        crossover_rate=0.8)
+    r = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"], **options)
     plain = ref.apsopf_step(pbest0, np.zeros(31), 1, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
     assert est.iterations == r["iterations"]
     np.testing.assert_allclose(est.particles, r["particles"], atol=TOL)

@@ -418,6 +418,9 @@ class PsoOptions:
     def min_iterations(self) -> int:
         ...
     @property
+    def neighbours(self) -> int:
+        ...
+    @property
     def p0_scale(self) -> float:
         ...
     @property
@@ -474,6 +477,9 @@ class ApsoOptions:
         ...
     @property
     def min_iterations(self) -> int:
+        ...
+    @property
+    def neighbours(self) -> int:
         ...
     @property
     def p0_scale(self) -> float:

@@ -8,9 +8,12 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   (first order on every DOF lost the subject on walks; zero order lags on the turn and the run);
 - APF: P_0 = 0.7 of the learned maximum step, crossover of body parts between particles (rate 0.8), and
   a survival rate of 0.3 per layer (a sharper annealing);
-- APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again),
-  and crossover of body parts at rate 0.8 after each move (the swarm gathers on one pose; crossover lets
-  a particle try another particle's best legs, arms or torso);
+- APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again);
+  the swarm gathers on one pose within a frame (its personal bests end a frame within about 4 mm of the
+  output, where the APF's particles spread about 28 mm), so two rules keep it apart longer: crossover of
+  body parts at rate 0.8 after each move (a particle tries another particle's best legs, arms or torso)
+  and a ring topology (each particle is drawn to the best of its 2 neighbours on either side, not to the
+  swarm's best);
 - PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
   hurt on the built-in demo walk).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
@@ -19,13 +22,14 @@ step, survival rate 0.5, APSOPF's early stop.
 from __future__ import annotations
 
 _POSITION = {"dynamics": "first_order_position"}
+_KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2}
 
 PRESETS = {
     "default": {
         "pf": {},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
-        "psopf": {**_POSITION, "early_stop": False, "crossover_rate": 0.8},
-        "apsopf": {**_POSITION, "early_stop": False, "crossover_rate": 0.8},
+        "psopf": {**_POSITION, **_KEEP_APART},
+        "apsopf": {**_POSITION, **_KEEP_APART},
     },
     "paper": {"pf": {}, "apf": {}, "psopf": {}, "apsopf": {}},
 }

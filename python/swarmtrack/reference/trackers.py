@@ -119,9 +119,9 @@ def _replace_invalid(x, fallback, valid_fn, streams, frame, iteration):
 BODY_PARTS = ((6, 10), (10, 14), (14, 20), (20, 26), (26, 31))
 
 
-def _cross_over(x, pbest, rate, streams, frame, iteration, valid_fn):
+def _cross_over(x, pbest, rate, streams, frame, iteration):
     """Each particle, with probability rate, takes each body part (with probability 1/2) from a random
-    partner's personal best, when the offspring is valid."""
+    partner's personal best (an invalid offspring is replaced as any invalid particle)."""
     n = len(x)
     idx = np.arange(n)
     u = streams.uniforms(frame, idx, iteration, "crossover", 0, 0)
@@ -130,12 +130,19 @@ def _cross_over(x, pbest, rate, streams, frame, iteration, valid_fn):
     out = x.copy()
     for i in np.flatnonzero(u[:, 0] < rate):
         partner = min(n - 1, int(u[i, 1] * n))
-        child = x[i].copy()
         for p, (a, b) in enumerate(BODY_PARTS):
             if pick[i, p] < 0.5:
-                child[a:b] = pbest[partner, a:b]
-        if valid_fn(child[None])[0]:
-            out[i] = child
+                out[i, a:b] = pbest[partner, a:b]
+    return out
+
+
+def _ring_best(fp, k):
+    """For each particle i, the best of particles i - k .. i + k (cyclic; the first in that order on a tie)."""
+    n = len(fp)
+    out = np.empty(n, dtype=int)
+    for i in range(n):
+        ring = [(i + o) % n for o in range(-k, k + 1)]
+        out[i] = ring[int(np.argmax(fp[ring]))]
     return out
 
 
@@ -146,10 +153,11 @@ def _normalise(loglik, beta=1.0):
 
 def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, particles=50, budget=1000,
                 alpha0=0.8, beta0=0.5, p0_scale=1.0, clamp_fraction=1 / 3, early_stop=True, stop_tolerance=1e-3,
-                stop_patience=3, min_iterations=5, crossover_rate=0.0):
+                stop_patience=3, min_iterations=5, crossover_rate=0.0, neighbours=0):
     """Algorithm 1 for one frame (crossover_rate > 0: body parts of random partners' personal bests after
-    each move, SwarmOptions.crossover_rate). Returns dict(particles=personal bests, weights, log_likelihoods,
-    mean_pose, iterations, evaluations, best_per_iteration)."""
+    each move, SwarmOptions.crossover_rate; neighbours > 0: a ring topology, SwarmOptions.neighbours).
+    Returns dict(particles=personal bests, weights, log_likelihoods, mean_pose, iterations, evaluations,
+    best_per_iteration)."""
     s = Streams(seed)
     n, M = particles, budget // particles
     idx = np.arange(n)
@@ -178,11 +186,12 @@ def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_f
         beta = beta0 * np.exp(1.0 - it / M)                    # Eq. 7
         P = alpha0 ** it * p0                                  # Eq. 6
         r = s.normals(frame, idx, it + 1, "velocity", 0, 93)
-        v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (pbest - x) + beta * np.abs(r[:, 62:]) * (pbest[g] - x)
+        social = pbest[_ring_best(fp, neighbours)] if neighbours else pbest[g]
+        v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (pbest - x) + beta * np.abs(r[:, 62:]) * (social - x)
         v = np.clip(v, -vmax, vmax)
         x = x + v
         if crossover_rate > 0:
-            x = _cross_over(x, pbest, crossover_rate, s, frame, it + 1, valid_fn)
+            x = _cross_over(x, pbest, crossover_rate, s, frame, it + 1)
         x = _replace_invalid(x, pbest, valid_fn, s, frame, it + 1)
     w = _normalise(fp)
     return dict(particles=pbest, weights=w, log_likelihoods=fp, mean_pose=w @ pbest, iterations=len(best),

@@ -22,6 +22,9 @@ struct SwarmOptions {
   // the particle (kBodyPartDofs) is, with probability 1/2, replaced by that part of a random partner's
   // personal best as it stood after the last iteration (0: off, the paper's search).
   double crossover_rate = 0;
+  // The social term's attractor: 0 the global best (the paper), k > 0 the best personal best of the
+  // ring neighbourhood i - k .. i + k as it stood after the last iteration (slower to gather on one pose).
+  int neighbours = 0;
   // Stop when the global best log-likelihood improved by less than stop_tolerance over the last
   // stop_patience iterations (never before min_iterations).
   bool early_stop = false;
