@@ -8,11 +8,11 @@ import pytest
 from swarmtrack import suite
 
 FRAMES = 25
-# Measured (25 frames, tracker seeds 1-3, default preset): run means APF 17.6-18.8 mm, PSOPF 20.5-52.8
-# (median 44.2; over seeds 1-10 the median is 21.7), APSOPF 24.2-108.0 (median 24.2; seeds 1-10: 26.8),
-# PF 59.9-65.0 (the paper preset: APF 30.4-36.6, APSOPF 29.7-62.7); the bounds are about twice the
-# medians over ten seeds, so losing the subject fails them.
-BOUNDS_MM = {"apf": 35.0, "psopf": 50.0, "apsopf": 45.0, "pf": 120.0}
+# Measured (25 frames, default preset): run means over tracker seeds 1-3 APF 17.6-18.8 mm, PSOPF 18.4-21.4
+# (seeds 1-10: 18.1-44.0, median 21.3), APSOPF 18.0-22.0 (seeds 1-10: 18.0-35.4, median 21.7), PF
+# 59.9-65.0 (the paper preset: APF 30.4-36.6, APSOPF 29.7-62.7); the bounds are about twice the medians,
+# so losing the subject fails them.
+BOUNDS_MM = {"apf": 35.0, "psopf": 45.0, "apsopf": 45.0, "pf": 120.0}
 
 
 @pytest.fixture(scope="module")
