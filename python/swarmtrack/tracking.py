@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from swarmtrack.read_ahead import ObservationPipeline
 from swarmtrack.textfiles import write_atomically
 
 ALGORITHMS = ("pf", "apf", "psopf", "apsopf")
@@ -152,7 +153,12 @@ def _read_progress(path: Path):
 
 
 class _Log:
-    """Append-only log: each line is written whole and flushed to disk before the next frame starts."""
+    """Append-only log: each line is written whole and handed to the OS before the next frame starts, so a
+    killed run loses nothing; it is forced to disk at most every SYNC_SECONDS (and at the end), so a crash of
+    the machine loses at most that much, which resuming replays. (An fsync per frame cost 1-2 ms here, more
+    than the tracker's frame.)"""
+
+    SYNC_SECONDS = 1.0
 
     def __init__(self, path: Path, config: dict, records: list):
         self.path = path
@@ -163,13 +169,18 @@ class _Log:
             # Rewrite the good lines atomically: drops a torn last line before appending after it.
             write_atomically(path, "".join(json.dumps(x) + "\n" for x in [{"config": config}] + records))
         self.f = open(path, "a")
+        self.synced = time.monotonic()
 
     def append(self, record: dict):
         self.f.write(json.dumps(record) + "\n")
         self.f.flush()
-        os.fsync(self.f.fileno())
+        if time.monotonic() - self.synced >= self.SYNC_SECONDS:
+            os.fsync(self.f.fileno())
+            self.synced = time.monotonic()
 
     def close(self):
+        self.f.flush()
+        os.fsync(self.f.fileno())
         self.f.close()
 
 
@@ -316,7 +327,7 @@ def _progress_bar(enabled, total, initial, desc):
 
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
                    likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
-                   self_intersection_tolerance_mm=0.0, fix_initial=False, **options) -> dict:
+                   self_intersection_tolerance_mm=0.0, fix_initial=False, read_ahead=True, **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
@@ -325,7 +336,9 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
     configuration (default the sequence's name); self_intersection_tolerance_mm: how deep limbs may
     interpenetrate (swarmtrack.hard_prior); fix_initial: start from the nearest valid pose when the start
-    pose fails the hard prior (result["initial_fix"] says by how much it moved). An out_dir holding a finished
+    pose fails the hard prior (result["initial_fix"] says by how much it moved); read_ahead: read and extract
+    the next frame on a thread of its own while the tracker works and the loop logs (swarmtrack.read_ahead;
+    the result is the same either way). An out_dir holding a finished
     run of the same configuration returns that result; one holding a partial run resumes it (see the module's
     notes).
     """
@@ -372,12 +385,18 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     bar = _progress_bar(progress, stop - start, 0, f"{algorithm} seed {seed}")
     wall = time.perf_counter()
     recycled = [st.Observation(), st.Observation()]  # two, alternating: the tracker holds the last one
+    pipe = ObservationPipeline(seq, start, stop) if read_ahead else None
     try:
         for t in range(start, stop):
-            t0 = time.perf_counter()
-            obs = seq.observation(t, out=recycled[t % 2])
-            feature_seconds = time.perf_counter() - t0
-            est = tracker.step(obs)
+            if pipe is not None:
+                obs, feature_seconds = pipe.next()
+                est = tracker.step(obs)
+                pipe.stepped()
+            else:
+                t0 = time.perf_counter()
+                obs = seq.observation(t, out=recycled[t % 2])
+                feature_seconds = time.perf_counter() - t0
+                est = tracker.step(obs)
             rec = _frame_record(seq, lik, est, t, feature_seconds)
             k = t - start
             if k < len(done):
@@ -394,6 +413,8 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
                 if rec["error_weighted_mm"] is not None:
                     bar.set_postfix_str(f"{rec['error_weighted_mm']:.1f} mm", refresh=False)
     finally:
+        if pipe is not None:
+            pipe.close()
         if bar is not None:
             bar.close()
         if log is not None:

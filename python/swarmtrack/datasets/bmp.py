@@ -4,7 +4,8 @@ Layout written: BITMAPFILEHEADER (14 bytes), BITMAPINFOHEADER (40 bytes), a 256-
 (B, G, R, 0) = (i, i, i, 0), then the pixels bottom-up, each row padded with zeros to a multiple of 4 bytes.
 biClrUsed is 256, because readers of this layout skip exactly biClrUsed palette entries; biCompression is
 BI_RGB (0), biSizeImage is the padded pixel size, the resolution fields are 0 and biClrImportant is 0 (all).
-Reading goes through OpenCV, which accepts every valid BMP.
+Reading goes through OpenCV, which accepts every valid BMP; `GreyBmpReader` reads this one layout (what the
+Brown/PARSEC frames and masks are) into buffers it is given, and leaves every other BMP to OpenCV.
 """
 from __future__ import annotations
 
@@ -70,3 +71,74 @@ def read_bmp(path, grey=True) -> np.ndarray:
     if img.ndim == 3:
         img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGB if img.shape[2] == 4 else cv2.COLOR_BGR2RGB)
     return img
+
+
+class GreyBmpReader:
+    """Reads greyscale BMP frames into caller-owned arrays, the same values as `read_bmp(path)`.
+
+    A tracking loop reads eight 644x488 files a frame. OpenCV decodes an 8-bit BMP row by row through its
+    palette and returns a fresh array, and thresholding a mask with NumPy makes int64 temporaries; on this
+    project's virtual machine the fresh pages alone cost more than the tracker's frame. So the file is read
+    into one reused byte buffer and flipped into `out` by OpenCV (bottom-up rows; no allocation). Only an
+    uncompressed 8-bit file whose 256-entry palette is the grey ramp (i, i, i) takes this path: there a
+    pixel's grey value is its index, exactly what OpenCV's grey conversion of the palette gives. Any other
+    BMP (colour, compressed, another palette) goes through `read_bmp` and is copied into `out`.
+    One reader per thread: the byte buffer is its own.
+    """
+
+    def __init__(self):
+        self._buffer = bytearray(PIXEL_OFFSET + 4 * 1024 * 1024)
+
+    def _pixels(self, path):
+        """(H, W) view of the stored rows (bottom-up) of a ramp-palette 8-bit BMP, or None for any other file."""
+        try:
+            with open(path, "rb", buffering=0) as f:
+                size = f.readinto(self._buffer)
+                if size == len(self._buffer) and f.read(1):
+                    return None                     # larger than the buffer: leave it to OpenCV
+        except OSError:
+            return None                             # read_bmp says what is wrong with the path
+        buf = self._buffer
+        if size < PIXEL_OFFSET or buf[0:2] != b"BM":
+            return None
+        offset, = struct.unpack_from("<I", buf, 10)
+        header, width, height, planes, bits, compression = struct.unpack_from("<IiiHHI", buf, 14)
+        colours, = struct.unpack_from("<I", buf, 46)
+        if (header != INFO_HEADER_SIZE or planes != 1 or bits != 8 or compression != 0 or width <= 0
+                or height == 0 or colours not in (0, PALETTE_ENTRIES) or offset < PIXEL_OFFSET
+                or buf[FILE_HEADER_SIZE + INFO_HEADER_SIZE:PIXEL_OFFSET] != _PALETTE):
+            return None
+        h, stride = abs(height), row_stride(width)
+        if offset + stride * h > size:
+            return None                             # truncated: read_bmp reports it
+        rows = np.frombuffer(buf, np.uint8, stride * h, offset).reshape(h, stride)[:, :width]
+        return rows, height > 0
+
+    def read(self, path, out=None, threshold=None, size_rule=None) -> np.ndarray:
+        """The (H, W) uint8 grey image of the BMP at path, written into out when given (a C-contiguous
+        (H, W) uint8 array; a file of another size is a FormatError, "image is W x H, <size_rule> w x h").
+        threshold: t gives 255 where the value exceeds t and 0 elsewhere (a foreground mask)."""
+        import cv2
+        found = self._pixels(path)
+        if found is None:
+            img = read_bmp(path)
+            shape = img.shape
+        else:
+            rows, bottom_up = found
+            shape = rows.shape
+        if out is None:
+            out = np.empty(shape, np.uint8)
+        elif out.shape != shape:
+            raise FormatError(path, f"image is {shape[1]} x {shape[0]}, {size_rule or 'expected'} "
+                                    f"{out.shape[1]} x {out.shape[0]}")
+        elif out.dtype != np.uint8 or not out.flags.c_contiguous:
+            raise ValueError("out: expected a C-contiguous uint8 array")
+        if found is None:
+            out[...] = img
+        elif bottom_up:
+            cv2.flip(rows, 0, dst=out)
+        else:
+            out[...] = rows
+        if threshold is not None:
+            cv2.threshold(out, threshold, 255, cv2.THRESH_BINARY, dst=out)
+        return out

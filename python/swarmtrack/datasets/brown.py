@@ -15,13 +15,14 @@ ground truth, so that a tracker's `poses.txt` written into the folder can be sco
 from __future__ import annotations
 
 import re
+import threading
 from pathlib import Path
 
 import numpy as np
 
 from swarmtrack.body import BodyModel, read_poses, write_poses
 from swarmtrack.camera import Camera
-from swarmtrack.datasets.bmp import read_bmp, write_grey_bmp
+from swarmtrack.datasets.bmp import GreyBmpReader, read_bmp, write_grey_bmp
 from swarmtrack.datasets.motion_prior import MotionPrior
 from swarmtrack.datasets.sequence import GroundTruth, Sequence
 from swarmtrack.errors import FormatError
@@ -31,6 +32,7 @@ FRAME_NAME = "image{:04d}.bmp"
 _FRAME_RE = re.compile(r"^image(\d{4})\.bmp$", re.IGNORECASE)
 GT_POSES = "ground_truth_poses.txt"
 GT_MARKERS = "ground_truth_markers.txt"
+MASK_THRESHOLD = 127   # a mask pixel above this is foreground
 
 
 def _child(folder: Path, name: str):
@@ -143,20 +145,29 @@ def load(path, motion_prior: MotionPrior = None, training_poses=None, name=None)
         motion_prior = (MotionPrior.from_poses(training_poses) if training_poses is not None
                         else MotionPrior.from_std(body.motion_std))
 
-    def read_checked(files, i, cam):
-        img = read_bmp(files[i])
-        if img.shape != (cam.height, cam.width):
-            raise FormatError(files[i], f"image is {img.shape[1]} x {img.shape[0]}, the camera's first frame is "
-                                        f"{cam.width} x {cam.height}")
-        return img
+    readers = threading.local()   # a GreyBmpReader per thread (its byte buffer is its own)
+
+    def read(files, t, out, threshold=None):
+        if not hasattr(readers, "bmp"):
+            readers.bmp = GreyBmpReader()
+        for c, cam in enumerate(cameras):
+            readers.bmp.read(files[c][t], out[c], threshold, "the camera's first frame is")
 
     def frames(t):
-        return [read_checked(files, t, cam) for files, cam in zip(frame_files, cameras)]
+        images = [np.empty((cam.height, cam.width), np.uint8) for cam in cameras]
+        read(frame_files, t, images)
+        return images
 
     def masks(t):
-        # Masks are documented as 0 / 255; anything else nonzero counts as foreground.
-        return [np.where(read_checked(files, t, cam) > 127, 255, 0).astype(np.uint8)
-                for files, cam in zip(mask_files, cameras)]
+        # Masks are documented as 0 / 255; values above 127 count as foreground.
+        out = [np.empty((cam.height, cam.width), np.uint8) for cam in cameras]
+        read(mask_files, t, out, MASK_THRESHOLD)
+        return out
+
+    def read_into(t, images, masks_out):
+        read(frame_files, t, images)
+        if masks_out is not None and have_fg:
+            read(mask_files, t, masks_out, MASK_THRESHOLD)
 
     gt = _read_ground_truth(root, n_frames)
     ground_truth = None
@@ -168,7 +179,7 @@ def load(path, motion_prior: MotionPrior = None, training_poses=None, name=None)
 
     return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=frames,
                     masks=masks if have_fg else None, ground_truth=ground_truth, motion_prior=motion_prior,
-                    initial_pose=initial_pose, fps=60.0,
+                    initial_pose=initial_pose, fps=60.0, read_into=read_into,
                     metadata={"layout": "brown", "path": str(root), "camera_names": [d.name for d in cam_dirs]})
 
 

@@ -6,6 +6,7 @@ and the motion prior. Every loader (synthetic, Brown/PARSEC, HumanEva, our own l
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -48,7 +49,10 @@ class Sequence:
 
     frames(t) -> list over cameras of uint8 images (H, W) or (H, W, 3) in RGB order;
     backgrounds(c) -> (k, H, W[, 3]) uint8 frames of camera c without the subject;
-    masks(t) -> list over cameras of uint8 foreground masks (0 / 255), or None when not shipped.
+    masks(t) -> list over cameras of uint8 foreground masks (0 / 255), or None when not shipped;
+    read_into(t, images, masks) (optional, greyscale sources) -> None: frame t's images, and its masks when
+    masks is not None, written into the given per-camera (H, W) uint8 arrays; the same values as frames(t)
+    and masks(t) without allocating (`observation` and `FrameReadAhead` use it).
     """
     name: str
     cameras: list
@@ -63,6 +67,7 @@ class Sequence:
     fps: float = 60.0
     frame_numbers: Optional[np.ndarray] = None   # the source's own frame number of each index
     metadata: dict = field(default_factory=dict)
+    read_into: Optional[Callable[[int, list, Optional[list]], None]] = None
 
     def __post_init__(self):
         if not self.cameras:
@@ -75,6 +80,7 @@ class Sequence:
         if self.frame_numbers is None:
             self.frame_numbers = np.arange(self.n_frames)
         self._extractors = None
+        self._buffers = threading.local()   # read_into's target arrays, one set per reading thread
 
     def __len__(self) -> int:
         return self.n_frames
@@ -122,11 +128,26 @@ class Sequence:
     def observation(self, t: int, options=None, out=None):
         """The feature maps of frame t (a swarmtrack.Observation), all cameras; out: an Observation to
         overwrite (reusing its memory) instead of a new one."""
-        images = [np.ascontiguousarray(im) for im in self.images(t)]
-        masks = self.foreground_masks(t)
-        if masks is not None:
-            masks = [None if m is None else np.ascontiguousarray(m) for m in masks]
+        if self.read_into is not None:
+            images, masks = self.frame_buffers()
+            self._check_index(t)
+            self.read_into(t, images, masks)
+        else:
+            images = [np.ascontiguousarray(im) for im in self.images(t)]
+            masks = self.foreground_masks(t)
+            if masks is not None:
+                masks = [None if m is None else np.ascontiguousarray(m) for m in masks]
         return self.feature_extractor(options).extract(images, masks, out=out)
+
+    def frame_buffers(self):
+        """(images, masks or None): per-camera (H, W) uint8 arrays for read_into, this thread's own (kept
+        from call to call: fresh pages cost more than reading the frame)."""
+        b = self._buffers
+        if not hasattr(b, "images"):
+            def arrays():
+                return [np.empty((c.height, c.width), np.uint8) for c in self.cameras]
+            b.images, b.masks = arrays(), arrays() if self.masks is not None else None
+        return b.images, b.masks
 
     @property
     def image_size(self):
