@@ -13,7 +13,8 @@ namespace swarmtrack::bindings {
 namespace {
 
 BodyModel make_model(const py::handle& limbs, const py::handle& lengths, const py::handle& motion_std,
-                     const py::handle& lower, const py::handle& upper, double tolerance_mm) {
+                     const py::handle& lower, const py::handle& upper, double tolerance_mm,
+                     const std::optional<std::vector<int>>& periodic_dofs) {
   const auto limb_table = checked_matrix(limbs, "limbs", 4, true);
   if (limb_table.shape(0) != kLimbs) throw py::value_error("limbs: expected shape (10, 4)");
   BodyShape shape;
@@ -25,7 +26,7 @@ BodyModel make_model(const py::handle& limbs, const py::handle& lengths, const p
   params.motion_std = checked_vector(motion_std, "motion_std", kDof);
   params.lower = checked_vector(lower, "lower", kDof);
   params.upper = checked_vector(upper, "upper", kDof);
-  return BodyModel(shape, params, tolerance_mm);
+  return BodyModel(shape, params, tolerance_mm, periodic_dofs);
 }
 
 py::array_t<double> limb_table(const BodyModel& m) {
@@ -66,9 +67,18 @@ void bind_body_model(py::module_& m) {
   py::class_<BodyModel>(m, "BodyModel", "The Brown 31-DOF body model (immutable).")
       .def(py::init(&make_model), py::arg("limbs"), py::arg("lengths"), py::arg("motion_std"), py::arg("lower"),
            py::arg("upper"), py::kw_only(), py::arg("self_intersection_tolerance_mm") = 0.0,
+           py::arg("periodic_dofs") = py::none(),
            "limbs (10, 4): bottom radius, top radius, x scale, y scale; lengths (18,) mm; "
            "motion_std, lower, upper (31,) as in PoseParameters.txt; self_intersection_tolerance_mm: how deep "
-           "limbs may interpenetrate and the pose still be valid (0: not at all).")
+           "limbs may interpenetrate and the pose still be valid (0: not at all); periodic_dofs: the DOFs that "
+           "are angles turning freely (limits kept but not tested, differences and means taken the short way "
+           "round); None: the heading q2 when its limits span a whole turn.")
+      .def_property_readonly("periodic_dofs", &BodyModel::periodic_dofs, "the periodic DOFs, in order")
+      .def_property_readonly("periodic", [](const BodyModel& b) {
+        py::array_t<bool> out(kDof);
+        for (int d = 0; d < kDof; ++d) out.mutable_data()[d] = b.periodic(d);
+        return out;
+      }, "(31,) bool: which DOFs are periodic")
       .def_property_readonly("self_intersection_tolerance_mm", &BodyModel::self_intersection_tolerance)
       .def_property_readonly("limbs", &limb_table)
       .def_property_readonly("lengths", [](const BodyModel& b) { return to_array(b.shape().lengths); })

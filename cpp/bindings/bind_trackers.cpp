@@ -125,6 +125,8 @@ void bind_trackers(py::module_& m) {
       .def_property_readonly("log_likelihoods", [](const Estimate& e) { return vector_array(e.log_likelihoods); })
       .def_property_readonly("mean_pose", [](const Estimate& e) { return vector_array(e.mean_pose); })
       .def_property_readonly("best_pose", [](const Estimate& e) { return vector_array(e.best_pose); })
+      .def_property_readonly("shift", [](const Estimate& e) { return vector_array(e.shift); },
+                             "(31,) the motion model's predicted change of the pose this frame (zero-order: zeros)")
       .def_readonly("best_log_likelihood", &Estimate::best_log_likelihood)
       .def_readonly("evaluations", &Estimate::evaluations, "likelihood values the search used (its budget)")
       .def_readonly("computed_evaluations", &Estimate::computed_evaluations,

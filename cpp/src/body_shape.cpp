@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -117,7 +118,8 @@ const std::array<std::string, kDof>& dof_names() {
   return names;
 }
 
-BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm)
+BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm,
+                     const std::optional<std::vector<int>>& periodic_dofs)
     : shape_(shape), params_(params), tolerance_(self_intersection_tolerance_mm) {
   require(std::isfinite(tolerance_) && tolerance_ >= 0,
           "self_intersection_tolerance_mm = " + std::to_string(tolerance_) + " must be finite and >= 0");
@@ -150,6 +152,20 @@ BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params, doubl
                 params.lower[d] <= params.upper[d] && std::isfinite(params.motion_std[d]) &&
                 params.motion_std[d] >= 0,
             who.str());
+  }
+  if (periodic_dofs) {
+    for (int d : *periodic_dofs) {
+      require(d >= 0 && d < kDof, "periodic DOF " + std::to_string(d) + " is not a DOF (0 .. 30)");
+      periodic_[d] = true;
+    }
+  } else {
+    periodic_[kHeading] = params.upper[kHeading] - params.lower[kHeading] >= kWholeTurnSpan;
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int d = 0; d < kDof; ++d) {
+    if (periodic_[d]) periodic_dofs_.push_back(d);
+    tested_lower_[d] = periodic_[d] ? -inf : params.lower[d];
+    tested_upper_[d] = periodic_[d] ? inf : params.upper[d];
   }
   const auto& L = shape.lengths;
   cone_length_ = {L[0], L[2], L[3], L[6], L[7], -L[10], -L[11], -L[14], -L[15], L[17]};
@@ -185,12 +201,13 @@ SWARMTRACK_AVX512 bool within_limits_avx512(const double* q, const double* lower
 }  // namespace
 
 bool within_limits(const BodyModel& model, const double* q) {
-  const PoseParameters& p = model.pose_parameters();
+  const PoseVector& lower = model.tested_lower();
+  const PoseVector& upper = model.tested_upper();
 #if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) return within_limits_avx512(q, p.lower.data(), p.upper.data());
+  if (cpu_has_avx512()) return within_limits_avx512(q, lower.data(), upper.data());
 #endif
   for (int d = 0; d < kDof; ++d)
-    if (!(q[d] >= p.lower[d] && q[d] <= p.upper[d])) return false;
+    if (!(q[d] >= lower[d] && q[d] <= upper[d])) return false;
   return true;
 }
 

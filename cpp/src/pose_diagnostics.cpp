@@ -17,8 +17,9 @@ std::string limb_words(int limb) {
 std::vector<LimitViolation> limit_violations(const BodyModel& model, const double* q) {
   const PoseParameters& p = model.pose_parameters();
   std::vector<LimitViolation> out;
-  for (int d = 0; d < kDof; ++d)
-    if (!(q[d] >= p.lower[d] && q[d] <= p.upper[d])) out.push_back({d, q[d], p.lower[d], p.upper[d]});
+  for (int d = 0; d < kDof; ++d)  // a periodic DOF is tested for NaN only (its limits are -inf..inf)
+    if (!(q[d] >= model.tested_lower()[d] && q[d] <= model.tested_upper()[d]))
+      out.push_back({d, q[d], p.lower[d], p.upper[d]});
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "swarmtrack/periodic.hpp"
 #include "swarmtrack/pose_diagnostics.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
@@ -41,6 +42,7 @@ void Tracker::initialise(const RowMatrixXd& poses) {
   RowMatrixXd particles(particle_count(), kDof);
   for (int i = 0; i < particle_count(); ++i) particles.row(i) = poses.row(i % poses.rows());
   last_mean_ = particles.colwise().mean().transpose();
+  straddle_periodic(particles, nullptr, 0, last_mean_);
   has_previous_ = false;
   frame_ = 0;
   reset(particles);
@@ -52,10 +54,14 @@ Estimate Tracker::step(std::shared_ptr<const Observation> observation) {
   const auto start = std::chrono::steady_clock::now();
   likelihood_->set_observation(std::move(observation));
   ++frame_;
-  // First-order dynamics: the last inter-frame change of the estimate, limited to the learned maximum.
+  // First-order dynamics: the last inter-frame change of the estimate (the short way round on a periodic
+  // DOF), limited to the learned maximum.
   PoseVector shift = PoseVector::Zero();
-  if (common_.dynamics != Dynamics::kZeroOrder && has_previous_)
-    shift = (last_mean_ - previous_mean_).cwiseMax(-prior_.max_abs_diff).cwiseMin(prior_.max_abs_diff);
+  if (common_.dynamics != Dynamics::kZeroOrder && has_previous_) {
+    PoseVector change = last_mean_ - previous_mean_;
+    for (int d : model_.periodic_dofs()) change[d] = shortest_turn(change[d]);
+    shift = change.cwiseMax(-prior_.max_abs_diff).cwiseMin(prior_.max_abs_diff);
+  }
   if (common_.dynamics == Dynamics::kFirstOrderPosition) {
     const PoseVector position = shift;
     shift.setZero();
@@ -63,6 +69,7 @@ Estimate Tracker::step(std::shared_ptr<const Observation> observation) {
   }
   Estimate out;
   out.frame = frame_;
+  out.shift = shift;
   search(shift, out);
   Eigen::Index best;
   out.best_log_likelihood = out.log_likelihoods.maxCoeff(&best);
@@ -166,8 +173,42 @@ void Tracker::normalise(const Eigen::VectorXd& loglik, double beta, Eigen::Vecto
   weights /= weights.sum();
 }
 
-PoseVector Tracker::weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights) {
-  return (particles.transpose() * weights);
+PoseVector Tracker::weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights) const {
+  PoseVector mean = particles.transpose() * weights;
+  if (model_.periodic_dofs().empty()) return mean;
+  Eigen::Index heaviest;
+  weights.maxCoeff(&heaviest);
+  straddle_periodic(particles, &weights, heaviest, mean);
+  return mean;
+}
+
+void Tracker::straddle_periodic(const RowMatrixXd& particles, const Eigen::VectorXd* weights, Eigen::Index reference,
+                                PoseVector& mean) const {
+  // A periodic DOF: the mean of the values brought within half a turn of the reference particle's (the
+  // mean of +179 and -179 degrees is 180, not 0). When they all are already, that is the plain mean,
+  // which is left as it was, bit for bit.
+  const Eigen::Index n = particles.rows();
+  for (int d : model_.periodic_dofs()) {
+    const double at = particles(reference, d);
+    bool straddles = false;
+    for (Eigen::Index i = 0; i < n && !straddles; ++i) straddles = near_turn(particles(i, d), at) != particles(i, d);
+    if (!straddles) continue;
+    double sum = 0;
+    for (Eigen::Index i = 0; i < n; ++i)
+      sum += (weights ? (*weights)[i] : 1.0 / static_cast<double>(n)) * near_turn(particles(i, d), at);
+    mean[d] = sum;
+  }
+}
+
+const double* Tracker::attractor_near(const double* a, const double* x, double* scratch) const {
+  const double* out = a;
+  for (int d : model_.periodic_dofs()) {
+    const double near = near_turn(a[d], x[d]);
+    if (near == a[d]) continue;
+    if (out == a) out = std::copy_n(a, kDof, scratch) - kDof;
+    scratch[d] = near;
+  }
+  return out;
 }
 
 std::vector<int> Tracker::resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const {

@@ -128,8 +128,9 @@ TEST(BodyModel, SegmentDistanceInLanesIsTheScalarDistanceBitForBit) {
 
 TEST(BodyModel, WithinLimitsChecksEveryParameterAtItsBounds) {
   // Each parameter in turn at, just inside and just outside each bound, and NaN; the rest random inside.
-  // (The AVX-512 path tests the 31 parameters in four vectors: this catches a lane it drops.)
-  const BodyModel m = BodyModel::default_model();
+  // (The AVX-512 path tests the 31 parameters in four vectors: this catches a lane it drops.) No DOF
+  // periodic here: the default model's heading is, and its limits are not tested (next test).
+  const BodyModel m(BodyShape::default_adult(), PoseParameters::default_limits(), 0, std::vector<int>{});
   const PoseParameters& p = m.pose_parameters();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -146,6 +147,27 @@ TEST(BodyModel, WithinLimitsChecksEveryParameterAtItsBounds) {
       outside += !expected;
     }
   EXPECT_EQ(outside, 3 * kDof);
+}
+
+TEST(BodyModel, PeriodicDofsHaveNoLimitsButNaNIsNeverWithin) {
+  const BodyModel m = BodyModel::default_model();
+  ASSERT_EQ(m.periodic_dofs(), std::vector<int>{BodyModel::kHeading});  // its heading spans several turns
+  PoseVector q = BodyModel::default_pose();
+  for (const double heading : {m.pose_parameters().upper[2] + 1.0, m.pose_parameters().lower[2] - 100.0, 1e12}) {
+    q[2] = heading;
+    EXPECT_TRUE(within_limits(m, q.data())) << heading;
+  }
+  q[2] = std::nan("");
+  EXPECT_FALSE(within_limits(m, q.data()));
+  q[2] = 0;
+  q[1] = 4.0;  // beyond q1's limits of -pi..pi
+  EXPECT_FALSE(within_limits(m, q.data()));
+  const BodyModel marked(m.shape(), m.pose_parameters(), 0, std::vector<int>{1, 2});
+  EXPECT_TRUE(within_limits(marked, q.data()));
+  PoseParameters narrow = m.pose_parameters();
+  narrow.lower[2] = -3, narrow.upper[2] = 3;  // less than a whole turn: the heading has limits
+  EXPECT_TRUE(BodyModel(m.shape(), narrow).periodic_dofs().empty());
+  EXPECT_THROW(BodyModel(m.shape(), narrow, 0, std::vector<int>{31}), std::invalid_argument);
 }
 
 TEST(BodyModel, HardPrior) {

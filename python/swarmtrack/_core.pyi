@@ -12,9 +12,9 @@ class BodyModel:
     The Brown 31-DOF body model (immutable).
     """
     default_pose_vector: typing.ClassVar[numpy.ndarray]
-    def __init__(self, limbs: typing.Any, lengths: typing.Any, motion_std: typing.Any, lower: typing.Any, upper: typing.Any, *, self_intersection_tolerance_mm: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, limbs: typing.Any, lengths: typing.Any, motion_std: typing.Any, lower: typing.Any, upper: typing.Any, *, self_intersection_tolerance_mm: typing.SupportsFloat | typing.SupportsIndex = 0.0, periodic_dofs: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] | None = None) -> None:
         """
-        limbs (10, 4): bottom radius, top radius, x scale, y scale; lengths (18,) mm; motion_std, lower, upper (31,) as in PoseParameters.txt; self_intersection_tolerance_mm: how deep limbs may interpenetrate and the pose still be valid (0: not at all).
+        limbs (10, 4): bottom radius, top radius, x scale, y scale; lengths (18,) mm; motion_std, lower, upper (31,) as in PoseParameters.txt; self_intersection_tolerance_mm: how deep limbs may interpenetrate and the pose still be valid (0: not at all); periodic_dofs: the DOFs that are angles turning freely (limits kept but not tested, differences and means taken the short way round); None: the heading q2 when its limits span a whole turn.
         """
     def hard_prior_failure(self, pose: typing.Any) -> str:
         """
@@ -71,6 +71,16 @@ class BodyModel:
     @property
     def motion_std(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def periodic(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (31,) bool: which DOFs are periodic
+        """
+    @property
+    def periodic_dofs(self) -> list[int]:
+        """
+        the periodic DOFs, in order
+        """
     @property
     def self_intersection_tolerance_mm(self) -> float:
         ...
@@ -541,6 +551,11 @@ class Estimate:
     @property
     def seconds(self) -> float:
         ...
+    @property
+    def shift(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (31,) the motion model's predicted change of the pose this frame (zero-order: zeros)
+        """
     @property
     def survival_rates(self) -> list[float]:
         ...

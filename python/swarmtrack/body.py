@@ -34,24 +34,16 @@ def _batched(method):
 
 
 HEADING = 2  # q2, the global heading about the vertical
-
-
-def unbounded_heading(lower, upper):
-    """The heading q2 is an angle: limits spanning a whole turn (bodytrack's files give -pi..pi) mean
-    "unbounded", and become the built-in model's (several turns either way), else a subject who keeps
-    turning would be stopped at pi. Other limits are returned as they are."""
-    lower, upper = np.array(lower, dtype=float), np.array(upper, dtype=float)
-    if upper[HEADING] - lower[HEADING] >= 2 * np.pi - 1e-3:
-        _, default_lower, default_upper = _core.default_pose_parameters()
-        lower[HEADING] = min(lower[HEADING], default_lower[HEADING])
-        upper[HEADING] = max(upper[HEADING], default_upper[HEADING])
-    return lower, upper
+WHOLE_TURN = 2 * np.pi - 1e-3  # limits at least this wide span a whole turn (the core's rule for the heading)
 
 
 class BodyModel(_core.BodyModel):
     """The Brown 31-DOF kinematic tree of 10 truncated elliptical cones (docs/design.md#body-model).
 
     Batch methods take poses of shape (n, 31) (or one pose (31,)) in radians and mm.
+    BodyModel(limbs, lengths, motion_std, lower, upper, *, self_intersection_tolerance_mm=0,
+    periodic_dofs=None): periodic_dofs lists the DOFs that are angles turning freely (docs/design.md#periodic-dofs);
+    None makes the heading q2 periodic when its limits span a whole turn (2 pi or more), and nothing else.
     """
 
     @classmethod
@@ -62,8 +54,10 @@ class BodyModel(_core.BodyModel):
         return cls(limbs, lengths, motion_std, lower, upper)
 
     @classmethod
-    def from_brown_files(cls, shape_txt, pose_params_txt=None) -> "BodyModel":
-        """Read BodyShapeParameters.txt (and PoseParameters.txt; defaults when None)."""
+    def from_brown_files(cls, shape_txt, pose_params_txt=None, periodic_dofs=None) -> "BodyModel":
+        """Read BodyShapeParameters.txt (and PoseParameters.txt; defaults when None). periodic_dofs: the
+        DOFs that turn freely (None: the heading, when its limits span a whole turn, as bodytrack's -pi..pi
+        do; see BodyModel)."""
         shape = read_numbers(shape_txt, 58, "numbers (10 x 4 limb values, then 18 lengths)")
         if pose_params_txt is None:
             motion_std, lower, upper = _core.default_pose_parameters()
@@ -77,9 +71,8 @@ class BodyModel(_core.BodyModel):
                 if motion_std[d] < 0:
                     raise FormatError(pose_params_txt, f"DOF {d} ({DOF_NAMES[d]}): std {motion_std[d]:g} "
                                                        f"(item {d + 1}) is negative; need std >= 0")
-            lower, upper = unbounded_heading(lower, upper)
         try:
-            return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper)
+            return cls(shape[:40].reshape(10, 4), shape[40:], motion_std, lower, upper, periodic_dofs=periodic_dofs)
         except ValueError as exc:
             raise FormatError(shape_txt, str(exc)) from None
 
@@ -93,7 +86,14 @@ class BodyModel(_core.BodyModel):
     def with_self_intersection_tolerance(self, mm) -> "BodyModel":
         """This model with a hard prior that lets limbs interpenetrate by up to mm (real limbs touch)."""
         return type(self)(self.limbs, self.lengths, self.motion_std, self.lower, self.upper,
-                          self_intersection_tolerance_mm=float(mm))
+                          self_intersection_tolerance_mm=float(mm), periodic_dofs=self.periodic_dofs)
+
+    def with_periodic_dofs(self, dofs) -> "BodyModel":
+        """This model with these DOFs periodic (angles that turn freely: their limits are kept for the
+        files but never tested, and trackers take differences and means in them the short way round)."""
+        return type(self)(self.limbs, self.lengths, self.motion_std, self.lower, self.upper,
+                          self_intersection_tolerance_mm=self.self_intersection_tolerance_mm,
+                          periodic_dofs=[int(d) for d in dofs])
 
     @staticmethod
     def default_pose() -> np.ndarray:
@@ -112,6 +112,8 @@ class BodyModel(_core.BodyModel):
         height = self.lengths[[3, 2, 0]].sum() + self.lengths[17]
         tolerance = self.self_intersection_tolerance_mm
         extra = f", self-intersection tolerance {tolerance:g} mm" if tolerance else ""
+        if list(self.periodic_dofs) != ([HEADING] if self.upper[HEADING] - self.lower[HEADING] >= WHOLE_TURN else []):
+            extra += f", periodic DOFs {list(self.periodic_dofs)}"
         return f"BodyModel(31 DOF, 10 limbs, standing height about {height:.0f} mm{extra})"
 
 

@@ -172,6 +172,7 @@ def check_dataset(spec, load_options=None) -> dict:
     frozen = [int(d) for d in np.flatnonzero(body.lower == body.upper)]
     report["body"] = {"lengths": body.lengths.tolist(), "limbs": body.limbs.tolist(), "lower": body.lower.tolist(),
                       "upper": body.upper.tolist(), "frozen_dofs": frozen,
+                      "periodic_dofs": [int(d) for d in body.periodic_dofs],
                       "self_intersection_tolerance_mm": body.self_intersection_tolerance_mm, "repr": repr(body)}
     report["ground_truth"] = _ground_truth(seq)
     report["trackable"] = not problems

@@ -131,6 +131,16 @@ def particle_errors(body, particles, true_markers, relative=False) -> np.ndarray
     return marker_error(body.markers(np.ascontiguousarray(particles, dtype=float)), true_markers, relative)
 
 
+def pose_differences(body, poses, truth) -> np.ndarray:
+    """(..., 31) poses - truth per DOF (radians, mm), the short way round on the body's periodic DOFs (a
+    heading of 179 degrees against -179 is 2 degrees off, not 358). The marker errors above need no such
+    care: a whole turn moves no marker."""
+    d = np.asarray(poses, dtype=float) - np.asarray(truth, dtype=float)
+    periodic = np.asarray(body.periodic, dtype=bool)
+    d[..., periodic] -= 2 * np.pi * np.round(d[..., periodic] / (2 * np.pi))
+    return d
+
+
 def weighted_error(weights, deltas) -> float:
     """Eq. 9: Delta_w = sum_i pi_i delta(p_i); weights are normalised here (they must be >= 0, not all 0)."""
     w = np.asarray(weights, dtype=float)

@@ -47,7 +47,10 @@ def fix_pose(body, pose, max_steps=200):
     q0 = np.asarray(pose, dtype=float)
     if q0.shape != (31,) or not np.all(np.isfinite(q0)):
         raise ValueError(f"pose: expected 31 finite numbers, got shape {q0.shape}")
-    q = np.clip(q0, body.lower, body.upper)
+    periodic = np.asarray(body.periodic, dtype=bool)
+    lower = np.where(periodic, -np.inf, body.lower)        # a periodic DOF has no limits to clamp to
+    upper = np.where(periodic, np.inf, body.upper)
+    q = np.clip(q0, lower, upper)
     clamped = [int(d) for d in np.flatnonzero(q != q0)]
     target = body.self_intersection_tolerance_mm - FIX_MARGIN_MM
     excess = _excess(body, q[None], target)[0]
@@ -64,7 +67,7 @@ def fix_pose(body, pose, max_steps=200):
         # The smallest step (in radians) that would zero the excess were it linear; halved until it helps.
         step = -excess * grad / grad.dot(grad)
         for _ in range(20):
-            trial = np.clip(q + step, body.lower, body.upper)
+            trial = np.clip(q + step, lower, upper)
             e_trial = _excess(body, trial[None], target)[0]
             if e_trial < excess:
                 break

@@ -327,7 +327,8 @@ def _progress_bar(enabled, total, initial, desc):
 
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
                    likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
-                   self_intersection_tolerance_mm=0.0, fix_initial=False, read_ahead=True, **options) -> dict:
+                   self_intersection_tolerance_mm=0.0, fix_initial=False, periodic_dofs=None, read_ahead=True,
+                   **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
@@ -336,9 +337,10 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
     configuration (default the sequence's name); self_intersection_tolerance_mm: how deep limbs may
     interpenetrate (swarmtrack.hard_prior); fix_initial: start from the nearest valid pose when the start
-    pose fails the hard prior (result["initial_fix"] says by how much it moved); read_ahead: read and extract
-    the next frame on a thread of its own while the tracker works and the loop logs (swarmtrack.read_ahead;
-    the result is the same either way). An out_dir holding a finished
+    pose fails the hard prior (result["initial_fix"] says by how much it moved); periodic_dofs: the DOFs
+    that turn freely (BodyModel.with_periodic_dofs; None: the body's own, by default the heading);
+    read_ahead: read and extract the next frame on a thread of its own while the loop scores and logs
+    (swarmtrack.read_ahead; the result is the same either way). An out_dir holding a finished
     run of the same configuration returns that result; one holding a partial run resumes it (see the module's
     notes).
     """
@@ -351,6 +353,9 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
                               ("fix_initial", bool(fix_initial))) if v}
     if hard:                       # only when set: earlier result folders keep their configuration
         config["hard_prior"] = hard
+    if periodic_dofs is not None:
+        periodic_dofs = sorted({int(d) for d in periodic_dofs})
+        config["periodic_dofs"] = periodic_dofs
     done = []
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
@@ -373,6 +378,8 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     lik_opts = st.LikelihoodOptions(**{**(likelihood_options or {}), "threads": int(threads)})
     body = seq.body.with_self_intersection_tolerance(self_intersection_tolerance_mm) \
         if self_intersection_tolerance_mm else seq.body
+    if periodic_dofs is not None:
+        body = body.with_periodic_dofs(periodic_dofs)
     pose, initial_fix = start_pose(body, initial_pose(seq, start), fix=fix_initial,
                                    what=f"the start pose (frame {start}) of {seq.name!r}")
     lik = st.Likelihood(body, seq.cameras, lik_opts)

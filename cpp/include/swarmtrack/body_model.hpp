@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,12 +59,23 @@ class BodyModel {
   // Throws std::invalid_argument naming the offending value. self_intersection_tolerance_mm: how deep
   // two limbs may interpenetrate before the hard prior rejects the pose (real people's limbs touch;
   // 0, the default, rejects any interpenetration of the inscribed cones).
-  BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm = 0);
+  // periodic_dofs: the DOFs that are angles turning freely (periodic.hpp); their limits are kept (for
+  // the files) but never tested. Without a list, the heading q2 is periodic when its limits span a whole
+  // turn (bodytrack's files give -pi..pi; the built-in model several turns), and no other DOF is.
+  BodyModel(const BodyShape& shape, const PoseParameters& params, double self_intersection_tolerance_mm = 0,
+            const std::optional<std::vector<int>>& periodic_dofs = std::nullopt);
   static BodyModel default_model();
   static PoseVector default_pose();  // standing upright at the origin, arms hanging
+  static constexpr int kHeading = 2;
+  static constexpr double kWholeTurnSpan = 2 * 3.14159265358979323846 - 1e-3;  // limits this wide: a whole turn
 
   const BodyShape& shape() const { return shape_; }
   const PoseParameters& pose_parameters() const { return params_; }
+  bool periodic(int dof) const { return periodic_[dof]; }
+  const std::vector<int>& periodic_dofs() const { return periodic_dofs_; }
+  // The limits the hard prior tests: the pose parameters', -inf..inf on the periodic DOFs.
+  const PoseVector& tested_lower() const { return tested_lower_; }
+  const PoseVector& tested_upper() const { return tested_upper_; }
   // Signed length of a limb's cone along its local z (the arms run along -z).
   double cone_length(int limb) const { return cone_length_[limb]; }
   // Radius of the inscribed circular cone at fraction t in [0, 1] along the axis (inline: the
@@ -86,6 +98,9 @@ class BodyModel {
   BodyShape shape_;
   PoseParameters params_;
   double tolerance_ = 0;
+  std::array<bool, kDof> periodic_{};
+  std::vector<int> periodic_dofs_;
+  PoseVector tested_lower_, tested_upper_;
   std::array<double, kLimbs> cone_length_{};
   std::array<std::array<bool, kLimbs>, kLimbs> adjacent_{};
   std::vector<std::pair<int, int>> tested_pairs_;

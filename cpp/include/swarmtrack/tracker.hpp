@@ -55,6 +55,7 @@ struct Estimate {
   Eigen::VectorXd log_likelihoods;
   PoseVector mean_pose = PoseVector::Zero();
   PoseVector best_pose = PoseVector::Zero();
+  PoseVector shift = PoseVector::Zero();  // the motion model's predicted change this frame (first-order dynamics)
   double best_log_likelihood = 0;
   long evaluations = 0;                   // likelihood values used (the budget); see above
   long computed_evaluations = 0;          // of which computed (the rest are exact copies)
@@ -109,7 +110,15 @@ class Tracker {
                            const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
                            RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const;
   static void normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights);
-  static PoseVector weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights);
+  // sum_i w_i x_i, circular on the model's periodic DOFs (see tracker.cpp).
+  PoseVector weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights) const;
+  // On each periodic DOF whose particles are not all within half a turn of particle `reference`: mean[d]
+  // becomes the mean (weights, or equal ones when null) of the values brought there.
+  void straddle_periodic(const RowMatrixXd& particles, const Eigen::VectorXd* weights, Eigen::Index reference,
+                         PoseVector& mean) const;
+  // a itself, or (when a periodic DOF of a is more than half a turn from x's) a copy in scratch with
+  // those DOFs brought within half a turn of x: what a velocity rule's attraction p - x should see.
+  const double* attractor_near(const double* a, const double* x, double* scratch) const;
   // Systematic resampling: N indices drawn with one uniform of stream kResample.
   std::vector<int> resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const;
 

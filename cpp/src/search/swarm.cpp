@@ -86,7 +86,10 @@ class SwarmTracker::Frame {
   const double* move(int i, int it, const double* r, const double* gbest) {
     double* xi = x.row(i).data();
     double* vi = v.row(i).data();
-    t_.update_velocity(r, xi, pbest.row(i).data(), gbest, vi);
+    // The attractions p - x and g - x go the short way round on a periodic DOF.
+    double pbest_near[kDof], gbest_near[kDof];
+    t_.update_velocity(r, xi, t_.attractor_near(pbest.row(i).data(), xi, pbest_near),
+                       t_.attractor_near(gbest, xi, gbest_near), vi);
     if (it < root_iterations_)
       for (int d = 0; d < kDof; ++d)
         if (!is_root(d)) vi[d] = 0;

@@ -8,7 +8,7 @@ from swarmtrack.cli import UserError
 from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
-            "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
+            "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0, "periodic_dofs": None,
             "video": False, "plots": True, "quiet": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
 
@@ -54,6 +54,10 @@ def add_parser(sub):
                         "the nearest valid pose instead, and say how far its markers moved")
     p.add_argument("--self-intersection-tolerance", type=float, metavar="MM",
                    help="let limbs interpenetrate by up to MM mm (real limbs touch; default 0: not at all)")
+    p.add_argument("--periodic-dofs", metavar="LIST",
+                   help="the DOFs (0-30) that are angles turning freely, e.g. 2,28: their limits are not tested "
+                        "and the trackers take differences and means in them the short way round (default: the "
+                        "heading 2 when its limits span a whole turn; 'none' for no periodic DOF)")
     O.add_dataset_options(p)
     return p
 
@@ -79,12 +83,20 @@ def run(args):
     if not tolerance >= 0:
         raise UserError(f"--self-intersection-tolerance: expected mm >= 0, got {tolerance:g}")
 
+    periodic = s["periodic_dofs"]
+    if periodic is not None:
+        periodic = [] if str(periodic).strip().lower() == "none" else O.parse_list(periodic, int, "--periodic-dofs")
+        bad = [d for d in periodic if not 0 <= d < 31]
+        if bad:
+            raise UserError(f"--periodic-dofs: {bad[0]} is not a DOF; expected numbers 0..30 (2 is the heading)")
+
     start = time.perf_counter()
     seq = dataspec.open_dataset(args.dataset, load_options)
     result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
                             self_intersection_tolerance_mm=tolerance, fix_initial=bool(s["fix_initial"]),
+                            periodic_dofs=periodic,
                             **tracker_options)
     fix = result.get("initial_fix")
     if fix and not quiet:

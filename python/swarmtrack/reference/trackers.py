@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarmtrack.reference.periodic import attractor_near, weighted_mean
+
 MASK = np.uint64(0xFFFFFFFF)
 STREAM = {"propagate": 1, "resample": 2, "velocity": 3, "replace": 4, "crossover": 5}
 
@@ -122,9 +124,9 @@ def _normalise(loglik, beta=1.0):
 
 def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, particles=50, budget=1000,
                 alpha0=0.8, beta0=0.5, p0_scale=1.0, clamp_fraction=1 / 3, early_stop=True, stop_tolerance=1e-3,
-                stop_patience=3, min_iterations=5):
+                stop_patience=3, min_iterations=5, periodic=()):
     """Algorithm 1 for one frame. Returns dict(particles=personal bests, weights, log_likelihoods,
-    mean_pose, iterations, evaluations, best_per_iteration)."""
+    mean_pose, iterations, evaluations, best_per_iteration). periodic: the model's periodic DOFs."""
     s = Streams(seed)
     n, M = particles, budget // particles
     idx = np.arange(n)
@@ -153,12 +155,15 @@ def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_f
         beta = beta0 * np.exp(1.0 - it / M)                    # Eq. 7
         P = alpha0 ** it * p0                                  # Eq. 6
         r = s.normals(frame, idx, it + 1, "velocity", 0, 93)
-        v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (pbest - x) + beta * np.abs(r[:, 62:]) * (pbest[g] - x)
+        p_near = attractor_near(pbest, x, periodic)                  # the short way round, periodic DOFs
+        g_near = attractor_near(np.broadcast_to(pbest[g], x.shape), x, periodic)
+        v = r[:, :31] * P + beta * np.abs(r[:, 31:62]) * (p_near - x) + beta * np.abs(r[:, 62:]) * (g_near - x)
         v = np.clip(v, -vmax, vmax)
         x = x + v
         x = _replace_invalid(x, pbest, valid_fn, s, frame, it + 1)
     w = _normalise(fp)
-    return dict(particles=pbest, weights=w, log_likelihoods=fp, mean_pose=w @ pbest, iterations=len(best),
+    return dict(particles=pbest, weights=w, log_likelihoods=fp, mean_pose=weighted_mean(pbest, w, periodic),
+                iterations=len(best),
                 evaluations=evaluations, best_per_iteration=np.array(best))
 
 
@@ -221,7 +226,7 @@ def _propagate(parents, shift, scale, frame, iteration, streams, valid_fn, max_r
 
 
 def apf_step(particles_prev, weights_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, layers=5,
-             budget=1000, survival_rate=0.5, covariance_decay=0.5, p0_scale=1.0, max_redraws=20):
+             budget=1000, survival_rate=0.5, covariance_decay=0.5, p0_scale=1.0, max_redraws=20, periodic=()):
     """Deutscher & Reid's annealed particle filter for one frame (without crossover)."""
     s = Streams(seed)
     n = budget // layers
@@ -238,5 +243,6 @@ def apf_step(particles_prev, weights_prev, shift, frame, seed, max_abs_diff, log
         betas.append(beta)
         rates.append(1.0 / (n * (w * w).sum()))
         current = x
-    return dict(particles=current, weights=w, log_likelihoods=loglik, mean_pose=w @ current, betas=np.array(betas),
+    return dict(particles=current, weights=w, log_likelihoods=loglik, mean_pose=weighted_mean(current, w, periodic),
+                betas=np.array(betas),
                 survival_rates=np.array(rates), evaluations=n * layers)
