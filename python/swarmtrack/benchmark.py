@@ -1,6 +1,7 @@
 """The benchmark behind `swarmtrack bench`: likelihood and tracker throughput on the default setting
 (4 cameras, 644x488, default features and sampling, 1000 poses / 1000 evaluations per frame), the C++
-core on 1 and 2 threads against the NumPy reference, medians over repeats, in one run.
+core on 1 and 2 threads against the NumPy reference, medians over repeats, in one run; and each tracker's
+own frames/s against `track_sequence`'s end to end from a Brown folder on disk (`end_to_end`).
 
 The C++ side is timed through the Python module (batches of 1000 poses, GIL released; the binding
 overhead is a few microseconds per batch); the standalone binary `swarmtrack_bench` is run too when it is
@@ -43,8 +44,46 @@ def binary_path():
     return found[0] if found else None
 
 
+def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder=None):
+    """Tracker-only against end-to-end frames/s on 2 threads, per tracker, from a Brown folder on disk.
+
+    The scene's frame is written `frames` times in the Brown layout (4 x 644x488 8-bit BMPs and their
+    foreground masks, the silhouettes of `obs`). Tracker-only: the tracker's steps on the folder's frames
+    already read and extracted (frames / the sum of the steps' seconds). End-to-end: `track_sequence` on
+    the folder, as `swarmtrack track` runs it (reading, extraction, tracking, scoring, the resume log;
+    no plots or exports): frames / the loop's wall time."""
+    import tempfile
+
+    import swarmtrack as st
+    from swarmtrack.datasets import Sequence, brown
+    from swarmtrack.tracking import track_sequence
+
+    masks = [obs.silhouette_map(c) for c in range(len(scene.cameras))]
+    seq = Sequence(name="bench", cameras=scene.cameras, body=body, n_frames=frames, frames=lambda t: scene.images,
+                   masks=lambda t: masks, motion_prior=prior, initial_pose=scene.pose)
+    out = {"frames": frames, "source": f"Brown folder on disk: {len(scene.cameras)} x "
+                                       f"{scene.cameras[0].width}x{scene.cameras[0].height} BMP frames and masks"}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(folder) if folder is not None else Path(tmp) / "brown"
+        brown.export_brown(seq, root)
+        disk = brown.load(root, motion_prior=prior)
+        observations = [disk.observation(t) for t in range(frames)]
+        for name in ("pf", "apf", "psopf", "apsopf"):
+            lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(threads=0))
+            tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
+            tracker.initialise(disk.initial_pose)
+            steps = sum(tracker.step(o).seconds for o in observations)
+            run = track_sequence(disk, name, seed=seed, preset=preset, out_dir=Path(tmp) / name, progress=False,
+                                 plots=False, exports=False)
+            row = {"tracker_fps": frames / steps, "end_to_end_fps": frames / run["wall_seconds"],
+                   "end_to_end_tracker_fps": run["tracker_fps"]}
+            row["tracker_over_end_to_end"] = row["tracker_fps"] / row["end_to_end_fps"]
+            out[name] = row
+    return out
+
+
 def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=True, progress=None,
-        preset="default"):
+        preset="default", end_to_end_frames=60):
     import swarmtrack as st
     from swarmtrack.reference.likelihood import log_likelihood
     from swarmtrack.reference.scene import Scene
@@ -114,6 +153,10 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         row["iterations_mean"] = float(np.mean(iterations))
         trackers[name] = row
     result["trackers"] = trackers
+
+    if end_to_end_frames:
+        say("end to end")
+        result["end_to_end"] = end_to_end(scene, body, prior, obs, end_to_end_frames, seed, preset)
 
     binary = binary_path() if with_binary else None
     if binary is not None:

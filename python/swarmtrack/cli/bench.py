@@ -11,11 +11,15 @@ def add_parser(sub):
     p = sub.add_parser("bench", help="likelihood and tracker throughput, C++ against the NumPy reference",
                        description="Time feature extraction, the likelihood (C++ on 1 and 2 threads, NumPy "
                                    "reference) and the four trackers at 1000 evaluations per frame on a synthetic "
-                                   "4-camera 644x488 frame; print a summary, write medians as JSON.")
+                                   "4-camera 644x488 frame, then each tracker alone against swarmtrack track's "
+                                   "loop end to end on that frame written as a Brown folder on disk; print a "
+                                   "summary, write medians as JSON.")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON to FILE")
     p.add_argument("--repeats", type=int, default=15, help="repeats per timing; medians are reported (default 15)")
     p.add_argument("--frames", type=int, default=20, help="frames per tracker timing (default 20)")
     p.add_argument("--no-binary", action="store_true", help="do not run the standalone C++ benchmark binary")
+    p.add_argument("--end-to-end-frames", type=int, default=60, metavar="N",
+                   help="frames of the Brown folder written for the end-to-end timing (0: skip it; default 60)")
     p.add_argument("--preset", choices=("default", "paper"), default="default",
                    help="the trackers' settings (swarmtrack.presets; default: default)")
     return p
@@ -26,7 +30,10 @@ def run(args):
 
     if args.repeats < 1 or args.frames < 1:
         raise ValueError("--repeats and --frames must be positive")
+    if args.end_to_end_frames < 0 or args.end_to_end_frames == 1:
+        raise ValueError("--end-to-end-frames must be 0 (skip) or at least 2")
     r = benchmark.run(repeats=args.repeats, frames=args.frames, with_binary=not args.no_binary, preset=args.preset,
+                      end_to_end_frames=args.end_to_end_frames,
                       progress=lambda m: print(f"bench: {m}", file=sys.stderr))
     lik = r["likelihood"]
     print(f"features (4 views): {r['features_ms_per_frame']:.2f} ms per frame on 1 thread, "
@@ -39,6 +46,14 @@ def run(args):
         print(f"{name:7s} {t['fps_threads_1']:6.1f} fps on 1 thread, {t['fps_threads_2']:6.1f} on 2; search overhead "
               f"{100 * t['search_overhead_threads_1']:.1f}% / {100 * t['search_overhead_threads_2']:.1f}% of a frame "
               f"(medians over frames)")
+    e2e = r.get("end_to_end")
+    if e2e:
+        print(f"end to end ({e2e['frames']} frames of a {e2e['source']}; 2 threads): tracker-only / end-to-end "
+              f"frames/s")
+        for name in ("pf", "apf", "psopf", "apsopf"):
+            t = e2e[name]
+            print(f"{name:7s} {t['tracker_fps']:6.1f} / {t['end_to_end_fps']:6.1f} fps "
+                  f"(x{t['tracker_over_end_to_end']:.2f})")
     if args.json:
         write_atomically(args.json, json.dumps(r, indent=1) + "\n")
         print(f"wrote {args.json}")
