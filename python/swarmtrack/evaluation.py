@@ -128,7 +128,14 @@ def official_error(pred_endpoints, true_endpoints, relative=False) -> np.ndarray
 
 def particle_errors(body, particles, true_markers, relative=False) -> np.ndarray:
     """Eq. 8: delta(p_i) for every particle, (n, 31) poses against one frame's (15, 3) truth -> (n,) mm."""
-    return marker_error(body.markers(np.ascontiguousarray(particles, dtype=float)), true_markers, relative)
+    markers = body.markers(np.ascontiguousarray(particles, dtype=float))
+    if relative:
+        return marker_error(markers, true_markers, relative)
+    # marker_error's operations in place: the tracking loop scores every frame's particles (1000 for PF),
+    # and each fresh (n, 15, 3) temporary costs more than the arithmetic on it. The same values, bit for bit.
+    markers -= _check(true_markers, 15, "true markers")
+    np.multiply(markers, markers, out=markers)
+    return np.sqrt(markers.sum(axis=-1)).mean(axis=-1)
 
 
 def pose_differences(body, poses, truth) -> np.ndarray:
