@@ -4,9 +4,11 @@ A frame of the loop is: read the images (and masks) of frame t, extract the feat
 then score and log the estimate in Python. On two cores the tracker's step keeps both busy, but the rest
 runs on one thread. So a helper thread reads and extracts frame t + 1 while the loop scores and logs frame
 t (the file reads, OpenCV's flips and thresholds and the extraction release the GIL). It starts when the
-step has returned, not before: the tracker's threads meet at spin barriers, and work beside them took their
-cores (measured on this project's 2-core machine: reading during the step slowed the step by more than the
-reading took; the extraction, on the pool the step uses, would only queue).
+step has returned, not before: on two cores the step keeps both busy and its threads meet at spin barriers,
+so work beside it only takes their cores, and the extraction, on the pool the step uses, would queue.
+(Measured on this project's shared 2-core machine: reading, or reading and extracting on one thread of its
+own, during the step as well was 3% and 8% faster in the median of 13 paired runs and slower in 4-5 of
+them, which is within that machine's noise; docs/performance.md.)
 
 Two Observations alternate: the tracker holds the one of frame t, the other is free once step t has set
 its observation. Frames come out in order; an error raised reading or extracting a frame is raised by
