@@ -36,8 +36,10 @@ def _variants(image):
     tinted = bytearray(ours)
     palette[:, :3] = np.arange(256)[:, None] // np.array([1, 2, 3])
     tinted[54:1078] = palette.tobytes()
+    reserved = bytearray(ours)
+    reserved[54 + 3:1078:4] = b"\xff" * 256                        # the palette's fourth bytes filled
     return {"ours": bytes(ours), "top-down": bytes(top_down), "colour": colour.tobytes(),
-            "inverted palette": bytes(inverted), "tinted palette": bytes(tinted)}
+            "inverted palette": bytes(inverted), "tinted palette": bytes(tinted), "reserved bytes": bytes(reserved)}
 
 
 def test_the_reader_gives_opencvs_values_for_every_kind_of_bmp(tmp_path, image):
@@ -51,8 +53,10 @@ def test_the_reader_gives_opencvs_values_for_every_kind_of_bmp(tmp_path, image):
         assert reader.read(path, out) is out and np.array_equal(out, expected), name
         assert np.array_equal(reader.read(path, threshold=127),
                               np.where(expected > 127, 255, 0).astype(np.uint8)), name
-    assert np.array_equal(reader.read(tmp_path / "ours.bmp"), image)
-    assert np.array_equal(reader.read(tmp_path / "top-down.bmp"), image)
+    for name in ("ours", "top-down", "reserved bytes"):    # the fast path's files
+        assert reader._pixels(tmp_path / f"{name}.bmp") is not None and np.array_equal(
+            reader.read(tmp_path / f"{name}.bmp"), image)
+    assert reader._pixels(tmp_path / "tinted palette.bmp") is None            # OpenCV's
 
 
 def test_the_reader_names_the_file_that_is_wrong(tmp_path, image):

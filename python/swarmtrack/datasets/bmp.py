@@ -73,6 +73,17 @@ def read_bmp(path, grey=True) -> np.ndarray:
     return img
 
 
+def _grey_ramp(palette) -> bool:
+    """The 256 entries are (i, i, i, any): OpenCV ignores the fourth byte, which some writers fill."""
+    if palette == _PALETTE:
+        return True
+    entries = np.frombuffer(palette, np.uint8).reshape(PALETTE_ENTRIES, 4)
+    return bool(np.array_equal(entries[:, :3], _RAMP))
+
+
+_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
+
+
 class GreyBmpReader:
     """Reads greyscale BMP frames into caller-owned arrays, the same values as `read_bmp(path)`.
 
@@ -106,7 +117,7 @@ class GreyBmpReader:
         colours, = struct.unpack_from("<I", buf, 46)
         if (header != INFO_HEADER_SIZE or planes != 1 or bits != 8 or compression != 0 or width <= 0
                 or height == 0 or colours not in (0, PALETTE_ENTRIES) or offset < PIXEL_OFFSET
-                or buf[FILE_HEADER_SIZE + INFO_HEADER_SIZE:PIXEL_OFFSET] != _PALETTE):
+                or not _grey_ramp(buf[FILE_HEADER_SIZE + INFO_HEADER_SIZE:PIXEL_OFFSET])):
             return None
         h, stride = abs(height), row_stride(width)
         if offset + stride * h > size:
