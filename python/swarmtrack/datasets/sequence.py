@@ -52,7 +52,8 @@ class Sequence:
     masks(t) -> list over cameras of uint8 foreground masks (0 / 255), or None when not shipped;
     read_into(t, images, masks) (optional, greyscale sources) -> None: frame t's images, and its masks when
     masks is not None, written into the given per-camera (H, W) uint8 arrays; the same values as frames(t)
-    and masks(t) without allocating (`observation` and `FrameReadAhead` use it).
+    and masks(t) without allocating (`observation`, hence the tracking loop, uses it; a copy that replaces
+    frames or masks must replace or drop it too).
     """
     name: str
     cameras: list
