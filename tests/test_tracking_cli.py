@@ -215,3 +215,21 @@ def test_killed_track_process_resumes_to_the_uninterrupted_result(tmp_path):
     assert resumed["resumed_from_frame"] >= 5
     fresh = track_sequence(dataspec.open_dataset(spec), "pf", seed=0, plots=False, exports=False, **FAST)
     _same_track(resumed, fresh)
+
+
+def test_the_resume_log_is_flushed_every_frame_and_synced_at_most_once_a_second(seq, tmp_path, monkeypatch):
+    from swarmtrack import tracking
+    synced = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(tracking.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    seen = []
+    real_record = tracking._frame_record
+
+    def record(*args):   # each frame's line is in the file (flushed) before the next frame is scored
+        seen.append((tmp_path / "run" / "progress.jsonl").read_text().count("\n"))
+        return real_record(*args)
+    monkeypatch.setattr(tracking, "_frame_record", record)
+    monkeypatch.setattr(tracking._Log, "SYNC_SECONDS", 1e9)
+    track_sequence(seq, "pf", seed=0, out_dir=tmp_path / "run", plots=False, exports=False, **FAST)
+    assert seen == list(range(1, len(seq) + 1))
+    assert len(synced) == 1                       # at the end only (result.json has its own atomic write)
