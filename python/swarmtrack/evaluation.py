@@ -128,7 +128,24 @@ def official_error(pred_endpoints, true_endpoints, relative=False) -> np.ndarray
 
 def particle_errors(body, particles, true_markers, relative=False) -> np.ndarray:
     """Eq. 8: delta(p_i) for every particle, (n, 31) poses against one frame's (15, 3) truth -> (n,) mm."""
-    return marker_error(body.markers(np.ascontiguousarray(particles, dtype=float)), true_markers, relative)
+    markers = body.markers(np.ascontiguousarray(particles, dtype=float))
+    if relative:
+        return marker_error(markers, true_markers, relative)
+    # marker_error's operations in place: the tracking loop scores every frame's particles (1000 for PF),
+    # and each fresh (n, 15, 3) temporary costs more than the arithmetic on it. The same values, bit for bit.
+    markers -= _check(true_markers, 15, "true markers")
+    np.multiply(markers, markers, out=markers)
+    return np.sqrt(markers.sum(axis=-1)).mean(axis=-1)
+
+
+def pose_differences(body, poses, truth) -> np.ndarray:
+    """(..., 31) poses - truth per DOF (radians, mm), the short way round on the body's periodic DOFs (a
+    heading of 179 degrees against -179 is 2 degrees off, not 358). The marker errors above need no such
+    care: a whole turn moves no marker."""
+    d = np.asarray(poses, dtype=float) - np.asarray(truth, dtype=float)
+    periodic = np.asarray(body.periodic, dtype=bool)
+    d[..., periodic] -= 2 * np.pi * np.round(d[..., periodic] / (2 * np.pi))
+    return d
 
 
 def weighted_error(weights, deltas) -> float:
