@@ -1,4 +1,4 @@
-"""Frame sources for HumanEva: AVI files through OpenCV and folders of numbered images (HumanEva-II).
+"""Frame sources: video files through OpenCV (HumanEva AVIs, Pose2Sim MP4s) and folders of numbered images.
 
 Frames are addressed 0-based here (video frame v of the official 1-based code is index v - 1) and come back
 as uint8 RGB (H, W, 3), or (H, W) grey for greyscale cameras. A frame that cannot be read (missing file,
@@ -26,7 +26,7 @@ def _convert(bgr, grey):
 
 
 class VideoFile:
-    """An AVI read with OpenCV; sequential reads are fast, other reads seek."""
+    """A video file read with OpenCV, one frame at a time; sequential reads are fast, other reads seek."""
 
     def __init__(self, path, grey=False):
         import cv2
@@ -40,6 +40,7 @@ class VideoFile:
         self.n_frames = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
         self.width = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
         self.height = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        self.fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)   # 0 when the container does not say
         self._cap, self._next = cap, 0
         self._lock = threading.Lock()     # one capture object: serialise readers
 
@@ -56,6 +57,11 @@ class VideoFile:
             raise FormatError(self.path, f"cannot read video frame {index + 1} (the header says {self.n_frames} "
                                          "frames; the file may be truncated)")
         return _convert(img, self.grey)
+
+    @property
+    def next_index(self) -> int:
+        """The frame a sequential read returns next (-1 after a failed read)."""
+        return self._next
 
     def check_readable(self, last_index: int) -> None:
         """Raise unless frames up to last_index exist and the last one decodes (catches truncated files)."""
