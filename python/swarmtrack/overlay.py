@@ -22,6 +22,7 @@ _BONE_INDEX = [(JOINT_NAMES.index(a), JOINT_NAMES.index(b)) for a, b in BONES]
 # One colour per strategy (RGB), shared with the plots.
 COLOURS = {"pf": (31, 119, 180), "apf": (255, 127, 14), "psopf": (44, 160, 44), "apsopf": (214, 39, 40)}
 TRUTH = (0, 0, 0)
+LEFT_LIMBS = (1, 2, 5, 6)        # left thigh, shin, upper arm, forearm (docs/design.md#shape-parameters)
 
 
 def to_rgb(img) -> np.ndarray:
@@ -68,6 +69,22 @@ def draw_model(img, body, camera, pose, colour, thickness=1):
     return img
 
 
+def draw_model_filled(img, body, camera, pose, colour, alpha=0.45):
+    """The 10 limb cones of pose filled, translucent over img (in place); left limbs lighter than right ones,
+    so a turned-around model shows."""
+    from swarmtrack.model_silhouette import limb_outlines
+    layer = img.copy()
+    light = tuple(int(v + (255 - v) * 0.55) for v in colour)
+    for k, (quad, radii) in enumerate(limb_outlines(body, camera, pose)):
+        if not np.all(np.isfinite(quad)) or np.abs(quad).max() > 1e5:
+            continue
+        c = light if k in LEFT_LIMBS else colour
+        cv2.fillConvexPoly(layer, np.rint(quad).astype(np.int32), c, cv2.LINE_AA)
+        cv2.polylines(img, [np.rint(quad).astype(np.int32)], True, c, 1, cv2.LINE_AA)
+    cv2.addWeighted(layer, alpha, img, 1 - alpha, 0, dst=img)
+    return img
+
+
 def _perpendicular_to_view(camera, points, axis):
     """Unit vectors (n, 3) perpendicular to the limb axis and to the viewing ray of each point."""
     centre = np.asarray(camera.centre, dtype=float)
@@ -76,15 +93,19 @@ def _perpendicular_to_view(camera, points, axis):
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
 
 
-def view(seq, t, c, poses=(), truth=True, label=None, scale=1.0):
-    """Camera c's image of frame t with the given (pose, colour) pairs drawn, the truth in black."""
+def view(seq, t, c, poses=(), truth=True, label=None, scale=1.0, filled=False):
+    """Camera c's image of frame t with the given (pose, colour) pairs drawn (outlines, or filled limbs), the
+    truth in black."""
     img = to_rgb(seq.images(t)[c])
     cam = seq.cameras[c]
     gt = seq.ground_truth
     if truth and gt is not None and gt.poses is not None:
         draw_skeleton(img, seq.body, cam, gt.poses[t], TRUTH, 2)
     for pose, colour in poses:
-        draw_model(img, seq.body, cam, pose, colour)
+        if filled:
+            draw_model_filled(img, seq.body, cam, pose, colour)
+        else:
+            draw_model(img, seq.body, cam, pose, colour)
     if scale != 1.0:
         img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
     if label:
@@ -93,10 +114,10 @@ def view(seq, t, c, poses=(), truth=True, label=None, scale=1.0):
     return img
 
 
-def grid(seq, t, poses=(), cameras=None, scale=0.5, caption=None):
+def grid(seq, t, poses=(), cameras=None, scale=0.5, caption=None, filled=False):
     """All views (up to 4, 2 x 2) of frame t as one RGB image."""
     cameras = list(range(min(4, len(seq.cameras)))) if cameras is None else list(cameras)
-    tiles = [view(seq, t, c, poses, label=f"cam {c + 1}  frame {t}", scale=scale) for c in cameras]
+    tiles = [view(seq, t, c, poses, label=f"cam {c + 1}  frame {t}", scale=scale, filled=filled) for c in cameras]
     h, w = tiles[0].shape[:2]
     tiles = [cv2.resize(x, (w, h)) for x in tiles]
     while len(tiles) % 2:
@@ -109,8 +130,9 @@ def grid(seq, t, poses=(), cameras=None, scale=0.5, caption=None):
     return out
 
 
-def write_video(path, seq, frames, tracks, fps=None, scale=0.5, progress=None) -> int:
-    """MP4 ('mp4v') of the 4-view grid over frames; tracks: {name: (T, 31) poses aligned with frames}.
+def write_video(path, seq, frames, tracks, fps=None, scale=0.5, progress=None, filled=False) -> int:
+    """MP4 ('mp4v') of the 4-view grid over frames; tracks: {name: (T, 31) poses aligned with frames};
+    filled: draw the limbs filled (real video, where outlines get lost in the clutter).
 
     Returns the number of frames written. Written to a temporary name first, so a half video never
     stands under the final name."""
@@ -122,7 +144,8 @@ def write_video(path, seq, frames, tracks, fps=None, scale=0.5, progress=None) -
     try:
         for k, t in enumerate(frames):
             poses = [(np.asarray(p[k]), COLOURS.get(name, (255, 0, 255))) for name, p in tracks.items()]
-            img = grid(seq, t, poses, scale=scale, caption=" ".join(n.upper() for n in tracks) + " vs truth (black)")
+            truth = " vs truth (black)" if seq.ground_truth is not None else ""
+            img = grid(seq, t, poses, scale=scale, caption=" ".join(n.upper() for n in tracks) + truth, filled=filled)
             if writer is None:
                 h, w = img.shape[:2]
                 writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"mp4v"), float(fps or seq.fps), (w, h))

@@ -316,7 +316,7 @@ def _progress_bar(enabled, total, initial, desc):
 
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
                    likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
-                   self_intersection_tolerance_mm=0.0, fix_initial=False, **options) -> dict:
+                   self_intersection_tolerance_mm=0.0, fix_initial=False, extra=None, **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
@@ -325,9 +325,10 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     likelihood_options: a dict of st.LikelihoodOptions fields; dataset: the data set's description for the
     configuration (default the sequence's name); self_intersection_tolerance_mm: how deep limbs may
     interpenetrate (swarmtrack.hard_prior); fix_initial: start from the nearest valid pose when the start
-    pose fails the hard prior (result["initial_fix"] says by how much it moved). An out_dir holding a finished
-    run of the same configuration returns that result; one holding a partial run resumes it (see the module's
-    notes).
+    pose fails the hard prior (result["initial_fix"] says by how much it moved); extra: more entries for
+    result.json (what the data set's preparation found, say; not part of the configuration). An out_dir
+    holding a finished run of the same configuration returns that result; one holding a partial run resumes it
+    (see the module's notes).
     """
     import swarmtrack as st
     from swarmtrack.hard_prior import start_pose
@@ -401,7 +402,7 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     result = summarise(config, records, {"threads": int(threads), "tracker_options": repr(tracker.options),
                                          "wall_seconds": time.perf_counter() - wall, "machine": _machine(),
                                          "resumed_from_frame": start + len(done) if done else None,
-                                         "initial_fix": initial_fix})
+                                         "initial_fix": initial_fix, **(extra or {})})
     if out is not None:
         write_result_dir(out, result, seq, plots=plots, exports=exports)
     return result

@@ -10,7 +10,8 @@ from swarmtrack.cli import options as O
 DEFAULTS = {"algorithms": ["pf", "apf", "psopf", "apsopf"], "seeds": 5, "executor": "local", "out": None,
             "budget": 1000, "frames": None, "option": {}, "workers": None, "threads": None, "noise_levels": None,
             "budgets": None, "video": True, "quiet": False, "preset": "default",
-            "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
+            "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
+            "scale": None, "shape": None, "initial_pose": None}
 
 EPILOG = """\
 DATASET: a data set folder (see `swarmtrack track --help`) or synthetic[:KEY=VALUE,...].

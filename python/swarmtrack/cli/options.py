@@ -13,6 +13,7 @@ from pathlib import Path
 from swarmtrack.cli import UserError
 
 HUMANEVA_KEYS = ("subject", "action", "trial", "partition", "cameras")
+VIDEO_KEYS = ("scale", "shape", "initial_pose")
 
 
 def load_toml(path, command, allowed) -> dict:
@@ -145,10 +146,25 @@ def add_dataset_options(p):
     g.add_argument("--trial", type=int, help="trial number (1-3)")
     g.add_argument("--partition", help="official frame range: Train, Validate or Test")
     g.add_argument("--cameras", help="comma-separated camera names, e.g. C1,C2,C3 (default: every synchronised one)")
+    v = p.add_argument_group("video projects (only for a Pose2Sim folder: calibration/ and videos/)")
+    v.add_argument("--scale", type=float, metavar="S",
+                   help="working resolution as a factor of the videos' (default: the factor that gives the Brown "
+                        "data's 644 x 488 pixels per view)")
+    v.add_argument("--shape", metavar="FILE",
+                   help="the subject's BodyShapeParameters.txt (default: the built-in model scaled to the height of "
+                        "the subject's visual hull)")
+    v.add_argument("--initial-pose", metavar="FILE",
+                   help="InitialPose.txt for the first frame (default: a global search from the silhouettes)")
 
 
 def load_options(settings) -> dict:
-    out = {k: settings.get(k) for k in HUMANEVA_KEYS if settings.get(k) is not None}
+    out = {k: settings.get(k) for k in HUMANEVA_KEYS + VIDEO_KEYS if settings.get(k) is not None}
+    for k in ("shape", "initial_pose"):
+        if k in out:
+            path = Path(out[k])
+            if not path.is_file():
+                raise UserError(f"--{k.replace('_', '-')}: {path}: file not found")
+            out[k] = str(path.resolve())
     if "cameras" in out:
         out["cameras"] = parse_list(out["cameras"], str, "--cameras")
     return out
@@ -161,15 +177,26 @@ def check_dataset(dataset, options) -> None:
     if dataspec.is_synthetic(dataset):
         dataspec.parse_synthetic(dataset)
         if options:
-            raise UserError(f"--{next(iter(options))}: HumanEva options do not apply to the synthetic data set")
+            kind = "HumanEva" if next(iter(options)) in HUMANEVA_KEYS else "video-project"
+            raise UserError(f"--{next(iter(options)).replace('_', '-')}: {kind} options do not apply to the "
+                            "synthetic data set")
         return
     path = Path(dataset)
     if not path.exists():
         raise FormatError(path, "data set path does not exist")
-    if options:
+    humaneva = [k for k in options if k in HUMANEVA_KEYS]
+    video = [k for k in options if k in VIDEO_KEYS]
+    if humaneva:
         from swarmtrack.datasets.humaneva_index import detect
         if not detect(path):
-            raise UserError(f"--{next(iter(options))}: HumanEva options given, but {path} is not a HumanEva root")
+            raise UserError(f"--{humaneva[0]}: HumanEva options given, but {path} is not a HumanEva root")
+    if video:
+        from swarmtrack.datasets.pose2sim import detect
+        if not detect(path):
+            raise UserError(f"--{video[0].replace('_', '-')}: a video-project option, but {path} is not a Pose2Sim "
+                            "project (calibration/ with a .toml or .qca.txt, and videos/)")
+        if "scale" in options and not 0 < float(options["scale"]) <= 1:
+            raise UserError(f"--scale: expected a factor in (0, 1], got {options['scale']:g}")
 
 
 def common_arguments(p):

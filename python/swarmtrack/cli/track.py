@@ -10,7 +10,8 @@ from swarmtrack.cli import options as O
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
             "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
             "video": False, "plots": True, "quiet": False,
-            "subject": None, "action": None, "trial": None, "partition": None, "cameras": None}
+            "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
+            "scale": None, "shape": None, "initial_pose": None}
 
 EPILOG = """\
 DATASET is a folder in any supported layout (a `swarmtrack synth` sequence, Brown/PARSEC, a HumanEva root
@@ -81,11 +82,17 @@ def run(args):
 
     start = time.perf_counter()
     seq = dataspec.open_dataset(args.dataset, load_options)
+    load_seconds = time.perf_counter() - start
+    extra = {}
+    if "timings" in seq.metadata:                # what a video project's preparation measured and found
+        extra["preparation"] = {k: seq.metadata[k] for k in ("timings", "start", "scale", "working_sizes",
+                                                             "video_sizes", "calibration") if k in seq.metadata}
     result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
                             self_intersection_tolerance_mm=tolerance, fix_initial=bool(s["fix_initial"]),
-                            **tracker_options)
+                            extra=extra, **tracker_options)
+    # Evidence without ground truth (held-out-view IoU, a keypoint peer; issue #23) goes into result.json here.
     fix = result.get("initial_fix")
     if fix and not quiet:
         clamped = (f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, "
@@ -97,8 +104,23 @@ def run(args):
 
         from swarmtrack import overlay
         from swarmtrack.tracking import poses_of
+        t0 = time.perf_counter()
+        real = seq.metadata.get("layout") == "pose2sim"      # real video: full working size, filled limbs
         overlay.write_video(Path(s["out"]) / "overlay.mp4", seq, [r["frame"] for r in result["frames"]],
-                            {algorithm: poses_of(result)})
+                            {algorithm: poses_of(result)}, scale=seq.metadata.get("overlay_scale", 0.5),
+                            filled=real)
+        overlay_seconds = time.perf_counter() - t0
+    else:
+        overlay_seconds = None
+    if "timings" in seq.metadata and not quiet:
+        t = seq.metadata["timings"]
+        stages = {"read": t.get("open_s", 0) + t.get("foreground_read_background_sample_s", 0),
+                  "foreground": sum(t.get(k, 0) for k in ("foreground_learn_background_s", "foreground_voxel_grid_s",
+                                                           "refine_s")),
+                  "init": t.get("init_s", 0), "track (with the masks)": result["wall_seconds"],
+                  "overlay": overlay_seconds}
+        print("stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in stages.items() if v is not None) +
+              f" (loading {load_seconds:.1f} s in all)", file=sys.stdout)
     if not quiet:
         err = result["mean_error_weighted_mm"]
         scored = (f"mean error {err:.1f} mm (Eq. 9), {result['mean_error_mm']:.1f} mm (mean pose)"

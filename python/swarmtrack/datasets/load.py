@@ -7,7 +7,8 @@ from pathlib import Path
 from swarmtrack.errors import FormatError
 
 # Layout modules, tried in order; each has `detect(path) -> bool` and `load(path, **options) -> Sequence`.
-LAYOUTS = ("swarmtrack.datasets.ours", "swarmtrack.datasets.brown", "swarmtrack.datasets.humaneva")
+LAYOUTS = ("swarmtrack.datasets.ours", "swarmtrack.datasets.brown", "swarmtrack.datasets.humaneva",
+           "swarmtrack.datasets.pose2sim")
 
 
 def _layout_modules():
@@ -20,7 +21,7 @@ def _layout_modules():
 
 
 def load(path, **options):
-    """Load a sequence from a folder in any supported layout (ours, Brown/PARSEC, HumanEva)."""
+    """Load a sequence from a folder in any supported layout (ours, Brown/PARSEC, HumanEva, Pose2Sim)."""
     path = Path(path)
     if not path.exists():
         raise FormatError(path, "data set path does not exist")
@@ -28,4 +29,5 @@ def load(path, **options):
         if module.detect(path):
             return module.load(path, **options)
     raise FormatError(path, "not a recognised data set layout (expected a swarmtrack sequence, "
-                            "a Brown/PARSEC folder with CAM1.. and CALIB/, or a HumanEva root)")
+                            "a Brown/PARSEC folder with CAM1.. and CALIB/, a HumanEva root, or a Pose2Sim "
+                            "project with calibration/ and videos/)")

@@ -63,6 +63,7 @@ class Sequence:
     fps: float = 60.0
     frame_numbers: Optional[np.ndarray] = None   # the source's own frame number of each index
     metadata: dict = field(default_factory=dict)
+    feature_options: Optional[dict] = None       # FeatureOptions fields this source needs (default: the defaults)
 
     def __post_init__(self):
         if not self.cameras:
@@ -104,7 +105,7 @@ class Sequence:
     def feature_extractor(self, options=None):
         """The feature extractor of this sequence, its background models learned once per options."""
         from swarmtrack._core import FeatureExtractor, FeatureOptions
-        options = options or FeatureOptions()
+        options = options or FeatureOptions(**(self.feature_options or {}))
         key = repr(options)
         if self._extractors is None:
             self._extractors = {}

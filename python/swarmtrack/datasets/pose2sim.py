@@ -1,0 +1,227 @@
+"""A Pose2Sim project folder (calibrated multi-camera video, nothing else) as a Sequence.
+
+```
+<project>/Config.toml                  optional (Pose2Sim's settings; not needed here)
+<project>/calibration/Calib*.toml      Pose2Sim's calibration (datasets.pose2sim_toml), or
+<project>/calibration/*.qca.txt        a Qualisys export (datasets.qualisys)
+<project>/videos/cam01.mp4 ...         one video per camera (.mp4, .avi, .mov, .mkv), any size and orientation
+```
+
+Cameras and videos are paired by name (calibration camera `cam01` with `videos/cam01.mp4`), else in sorted
+order when the counts agree. A video smaller than its calibration by a few pixels (a 1080-pixel video from a
+1088-pixel sensor: the codec's crop of the right/bottom edge) keeps the calibration's intrinsics; a video
+that is the calibration's size scaled uniformly gets them scaled.
+
+What the folder lacks is estimated (each can be given instead): the working resolution (`scale`, default
+`resolution.working_scale`), the foreground (`subject_masks.SubjectMasks`: a temporal background, the visual
+hull, the subject's region), the shape (`shape=` a BodyShapeParameters.txt, else `subject_init` from the
+hull's height) and the first pose (`initial_pose=` an InitialPose.txt, else `subject_init`'s global search).
+The motion prior is the body model's motion std (as for Brown data without training poses).
+"""
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from swarmtrack.body import BodyModel, read_poses
+from swarmtrack.camera import Camera
+from swarmtrack.datasets.frame_store import FrameStore
+from swarmtrack.datasets.motion_prior import MotionPrior
+from swarmtrack.datasets.resolution import scale_camera, scaled_size, working_scale
+from swarmtrack.datasets.sequence import Sequence
+from swarmtrack.datasets.video import VideoFile
+from swarmtrack.errors import FormatError
+from swarmtrack.model_silhouette import model_silhouette
+
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".m4v")
+CODEC_CROP_PX = 16       # a video at most this much smaller than its calibration is a cropped frame
+# Edges only near the subject's silhouette: a real room is full of edges the model should not fit.
+FEATURE_OPTIONS = {"mask_edges_with_silhouette": True, "mask_dilation_px": 8}
+REFINE_MARGIN_MM = 150.0   # the first track's model, widened by this, hides the background
+
+
+def _natural(name):
+    return [int(p) if p.isdigit() else p.lower() for p in re.split(r"(\d+)", name)]
+
+
+def calibration_files(root: Path) -> list:
+    folder = root / "calibration"
+    if not folder.is_dir():
+        return []
+    tomls = sorted(p for p in folder.glob("*.toml") if p.is_file())
+    qcas = sorted(p for p in folder.iterdir() if p.is_file() and p.name.lower().endswith(".qca.txt"))
+    return tomls + qcas
+
+
+def video_files(root: Path) -> list:
+    folder = root / "videos"
+    if not folder.is_dir():
+        return []
+    return sorted((p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in VIDEO_SUFFIXES),
+                  key=lambda p: _natural(p.stem))
+
+
+def detect(path) -> bool:
+    path = Path(path)
+    return path.is_dir() and bool(calibration_files(path)) and bool(video_files(path))
+
+
+def read_calibration(root: Path):
+    """(NamedCameras, the file read): Pose2Sim's .toml when there is one, else the Qualisys .qca.txt."""
+    files = calibration_files(root)
+    if not files:
+        raise FormatError(root / "calibration", "no calibration file (*.toml from Pose2Sim or *.qca.txt from "
+                                                "Qualisys QTM)")
+    path = files[0]
+    if path.suffix.lower() == ".toml":
+        from swarmtrack.datasets.pose2sim_toml import read_calibration_toml
+        return read_calibration_toml(path), path
+    from swarmtrack.datasets.qualisys import read_qca
+    return read_qca(path), path
+
+
+def pair_videos(cameras, videos, calibration_path):
+    """[(NamedCamera, video path)] by name, else by sorted order."""
+    by_stem = {p.stem.lower(): p for p in videos}
+    if all(nc.name.lower() in by_stem for nc in cameras):
+        return [(nc, by_stem[nc.name.lower()]) for nc in cameras]
+    if len(cameras) == len(videos):
+        ordered = sorted(cameras, key=lambda nc: _natural(nc.name))
+        return list(zip(ordered, videos))
+    raise FormatError(calibration_path, f"{len(cameras)} cameras ({', '.join(nc.name for nc in cameras)}) but "
+                                        f"{len(videos)} videos ({', '.join(p.name for p in videos)}); name the videos "
+                                        "after the cameras (cam01.mp4 for camera cam01)")
+
+
+def fit_to_video(nc, width, height, video_path) -> Camera:
+    """The camera of nc for frames of width x height (see the module's notes)."""
+    cam, (cw, ch) = nc.camera, nc.size
+    if (width, height) == (cw, ch):
+        return cam.with_size(width, height)
+    if 0 <= cw - width <= CODEC_CROP_PX and 0 <= ch - height <= CODEC_CROP_PX:
+        return cam.with_size(width, height)
+    if abs(width / cw - height / ch) < 2e-3:
+        return scale_camera(cam.with_size(cw, ch), (width, height))
+    raise FormatError(video_path, f"frames are {width} x {height}, camera {nc.name!r} was calibrated at {cw} x {ch}; "
+                                  "neither the same size, a codec crop nor a uniform scaling of it")
+
+
+def _read_option_file(path, what, reader):
+    try:
+        return reader(path)
+    except FormatError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise FormatError(path, f"cannot read the {what}: {exc}") from None
+
+
+def _search_pose(root, body, cameras, store, masks, seed, start):
+    import swarmtrack as st
+    from swarmtrack import subject_init
+    position = masks.position(0)
+    if not np.all(np.isfinite(position)):
+        raise ValueError(f"{root}: no subject found in frame 0's silhouettes; give the start pose with "
+                         "--initial-pose FILE")
+    lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
+    lik.set_observation(_extractor(cameras).extract(store(0), masks(0)))
+    pose, _, details = subject_init.search_initial_pose(lik, body, position[:2], seed=seed)
+    start["search"] = details
+    return pose
+
+
+def _extractor(cameras):
+    import swarmtrack as st
+    return st.FeatureExtractor([(c.width, c.height) for c in cameras], st.FeatureOptions(**FEATURE_OPTIONS))
+
+
+def _first_pass(body, cameras, store, masks, pose, n_frames, seed):
+    """The mean poses of a quick APSOPF track of every frame (the default preset, half the budget)."""
+    import swarmtrack as st
+    lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
+    tracker = st.make_tracker("apsopf", lik, MotionPrior.from_std(body.motion_std), seed=int(seed), budget=500)
+    tracker.initialise(pose)
+    fx = _extractor(cameras)
+    poses = {0: np.asarray(pose, dtype=float)}
+    for t in range(1, n_frames):
+        poses[t] = np.asarray(tracker.step(fx.extract(store(t), masks(t))).mean_pose, dtype=float)
+    return poses
+
+
+def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, refine=True, seed=0, cache_mb=512,
+         name=None) -> Sequence:
+    """Open a Pose2Sim project folder (see the module's notes). scale: working-resolution factor (None: match
+    the Brown data's pixel count); shape: a BodyShapeParameters.txt; initial_pose: an InitialPose.txt (its
+    first pose starts the tracker); background_frames: frames sampled for the background model; refine: learn
+    the background again around a first track's model; seed: of the first pose's search and the first track;
+    cache_mb: memory for decoded frames."""
+    timings = {}
+    t0 = time.perf_counter()
+    root = Path(path)
+    named, calib_path = read_calibration(root)
+    videos = video_files(root)
+    if not videos:
+        raise FormatError(root / "videos", "no video files (.mp4, .avi, .mov, .mkv)")
+    sources, cameras_full = [], []
+    for nc, vpath in pair_videos(named, videos, calib_path):
+        src = VideoFile(vpath)
+        sources.append(src)
+        cameras_full.append(fit_to_video(nc, src.width, src.height, vpath))
+    n_frames = min(s.n_frames for s in sources)
+    if n_frames < 1:
+        raise FormatError(videos[0], "video has no frames")
+    sizes = [(c.width, c.height) for c in cameras_full]
+    if scale is None:
+        scale = working_scale(sizes)
+    scale = float(scale)
+    if not 0 < scale <= 1:
+        raise ValueError(f"scale: expected a factor in (0, 1], got {scale:g}")
+    work_sizes = [scaled_size(s, scale) for s in sizes]
+    cameras = [scale_camera(c, ws) for c, ws in zip(cameras_full, work_sizes)]
+    store = FrameStore(sources, work_sizes, n_frames, cache_bytes=int(cache_mb * 2**20))
+    timings["open_s"] = time.perf_counter() - t0
+
+    from swarmtrack.subject_masks import SubjectMasks
+    t0 = time.perf_counter()
+    masks = SubjectMasks(cameras, store, n_frames, background_frames=background_frames)
+    timings["foreground_setup_s"] = time.perf_counter() - t0
+    timings.update({f"foreground_{k}": v for k, v in masks.timings.items()})
+
+    from swarmtrack import subject_init
+    t0 = time.perf_counter()
+    first = list(range(0, min(n_frames, 30), 3))
+    if shape is not None:
+        body = _read_option_file(shape, "shape", lambda p: BodyModel.from_brown_files(p))
+        height = None
+    else:
+        height = subject_init.height_from_tops([masks.top(t) for t in first])
+        body = subject_init.scaled_body(BodyModel.default(), height)
+    start = {"shape": "given: " + str(shape) if shape is not None else "visual hull", "height_mm": height}
+    given = _read_option_file(initial_pose, "initial pose", read_poses)[0] if initial_pose is not None else None
+    pose = given if given is not None else _search_pose(root, body, cameras, store, masks, seed, start)
+    timings["init_s"] = time.perf_counter() - t0
+
+    if refine and n_frames > 1:
+        # A first track over the whole sequence; the pixels its model leaves free give a cleaner background.
+        t0 = time.perf_counter()
+        poses = _first_pass(body, cameras, store, masks, pose, n_frames, seed)
+        margin = [max(2, int(round(REFINE_MARGIN_MM * c.fx / 4000.0))) for c in cameras]
+        masks.refine(lambda t: [model_silhouette(body, c, poses[t], dilate_px=m) for c, m in zip(cameras, margin)])
+        timings["refine_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        if given is None:
+            pose = _search_pose(root, body, cameras, store, masks, seed, start)
+        timings["init_s"] += time.perf_counter() - t0
+    start["initial_pose"] = "given: " + str(initial_pose) if given is not None else "global search"
+
+    return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=store,
+                    masks=masks, motion_prior=MotionPrior.from_std(body.motion_std), initial_pose=pose,
+                    fps=sources[0].fps or 60.0,
+                    metadata={"layout": "pose2sim", "path": str(root), "calibration": str(calib_path),
+                              "camera_names": [nc.name for nc, _ in pair_videos(named, videos, calib_path)],
+                              "videos": [str(s.path) for s in sources], "video_sizes": sizes,
+                              "working_sizes": work_sizes, "scale": scale, "timings": timings,
+                              "start": start, "overlay_scale": 1.0},
+                    feature_options=dict(FEATURE_OPTIONS))

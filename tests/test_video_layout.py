@@ -1,0 +1,129 @@
+"""A Pose2Sim project written here (a rendered walk as MP4 videos, Qualisys or Pose2Sim calibration), loaded
+from nothing but the folder: cameras, working resolution, foreground, shape and first pose."""
+import cv2
+import numpy as np
+import pytest
+
+import swarmtrack as st
+from swarmtrack.datasets import pose2sim
+from swarmtrack.datasets.named_camera import NamedCamera
+from swarmtrack.datasets.pose2sim_toml import write_calibration_toml
+from swarmtrack.datasets.qualisys import write_qca
+from swarmtrack.errors import FormatError
+from swarmtrack.synth.generate import make_sequence
+
+W, H, FRAMES, STEP = 320, 240, 14, 6      # every 6th frame of a walk: the subject crosses the room
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    return make_sequence(frames=FRAMES * STEP, seed=2, noise=0, colour=True, backgrounds=0, width=W, height=H)
+
+
+def _truth(seq, k):
+    """The truth of video frame k."""
+    return seq.ground_truth.poses[k * STEP]
+
+
+def _write_project(root, seq, calibration="qca", sizes=None):
+    """videos/camNN.mp4 and calibration/ for seq; sizes: per camera the (w, h) the video is written at."""
+    (root / "videos").mkdir(parents=True)
+    named = [NamedCamera(f"cam{c + 1:02d}", cam, (cam.width, cam.height)) for c, cam in enumerate(seq.cameras)]
+    if calibration == "qca":
+        write_qca(root / "calibration" / "Calib.qca.txt", named)
+    else:
+        write_calibration_toml(root / "calibration" / "Calib.toml", named)
+    for c, nc in enumerate(named):
+        size = (sizes or {}).get(c, nc.size)
+        out = cv2.VideoWriter(str(root / "videos" / f"{nc.name}.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 60.0, size)
+        assert out.isOpened()
+        for k in range(FRAMES):
+            img = seq.images(k * STEP)[c]
+            if size != nc.size:
+                img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+            out.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        out.release()
+    return root
+
+
+def _iou(a, b):
+    a, b = a > 0, b > 0
+    return (a & b).sum() / max(1, (a | b).sum())
+
+
+def test_project_loads_from_nothing(tmp_path, synthetic):
+    root = _write_project(tmp_path / "proj", synthetic)
+    assert pose2sim.detect(root)
+    seq = st.datasets.load(root, scale=1.0)
+    assert seq.metadata["layout"] == "pose2sim" and len(seq) == FRAMES and seq.fps == 60.0
+    for cam, truth in zip(seq.cameras, synthetic.cameras):
+        assert (cam.width, cam.height) == (W, H)
+        np.testing.assert_allclose(cam.K, truth.K, atol=1e-6)
+    # The foreground against the true silhouettes (the walk leaves every pixel free most of the time).
+    ious = [_iou(m, s) for k in (0, FRAMES // 2, FRAMES - 1)
+            for m, s in zip(seq.masks(k), synthetic.silhouettes(k * STEP))]
+    assert np.mean(ious) > 0.7, ious
+    # Shape from the hull's height: the subject's size within a tenth.
+    true_height = synthetic.body.joint_centres(_truth(synthetic, 0))[15, 2]
+    assert abs(seq.metadata["start"]["height_mm"] - true_height) < 0.1 * true_height
+    # The first pose: the pelvis where the subject is.
+    pelvis = seq.body.joint_centres(seq.initial_pose)[0]
+    true_pelvis = synthetic.body.joint_centres(_truth(synthetic, 0))[0]
+    assert np.linalg.norm(pelvis[:2] - true_pelvis[:2]) < 150, (pelvis, true_pelvis)
+    assert seq.body.is_valid(seq.initial_pose)
+
+
+def test_working_scale_and_a_cropped_video(tmp_path, synthetic):
+    root = _write_project(tmp_path / "proj", synthetic, sizes={1: (W - 8, H)})
+    seq = st.datasets.load(root, scale=0.5, refine=False)
+    assert [(c.width, c.height) for c in seq.cameras] == [(W // 2, H // 2), ((W - 8) // 2, H // 2),
+                                                           (W // 2, H // 2), (W // 2, H // 2)]
+    assert [im.shape for im in seq.images(0)][:2] == [(H // 2, W // 2, 3), (H // 2, (W - 8) // 2, 3)]
+    full = synthetic.cameras[0]
+    # u' = (u + 0.5) s - 0.5: the same world point lands on the same spot of the shrunk image.
+    p = np.array([[100.0, -50.0, 1000.0]])
+    np.testing.assert_allclose(seq.cameras[0].project(p)[0], (full.project(p)[0] + 0.5) * 0.5 - 0.5, atol=1e-9)
+
+
+def test_working_scale_matches_the_brown_pixel_count():
+    from swarmtrack.datasets.resolution import BROWN_PIXELS, working_scale
+    s = working_scale([(1080, 1920), (1088, 1920)])
+    assert abs(1080 * 1920 * s * s / BROWN_PIXELS - 1) < 0.01
+    assert working_scale([(320, 240)]) == 1.0
+
+
+def test_given_shape_and_initial_pose_and_a_toml_calibration(tmp_path, synthetic):
+    root = _write_project(tmp_path / "proj", synthetic, "toml")
+    synthetic.body.write_brown_files(tmp_path)
+    st.body.write_poses(tmp_path / "InitialPose.txt", synthetic.ground_truth.poses[0])
+    seq = st.datasets.load(root, shape=tmp_path / "BodyShapeParameters.txt",
+                           initial_pose=tmp_path / "InitialPose.txt", refine=False)
+    np.testing.assert_allclose(seq.body.lengths, synthetic.body.lengths)
+    np.testing.assert_allclose(seq.initial_pose, synthetic.ground_truth.poses[0])
+    assert seq.metadata["start"]["initial_pose"].startswith("given")
+    assert seq.metadata["calibration"].endswith("Calib.toml")
+    for cam, truth in zip(seq.cameras, synthetic.cameras):
+        np.testing.assert_allclose(cam.project(np.array([[0.0, 0.0, 900.0]]))[0],
+                                   truth.project(np.array([[0.0, 0.0, 900.0]]))[0], atol=1e-6)
+
+
+def test_video_and_calibration_mismatch_errors(tmp_path, synthetic):
+    root = _write_project(tmp_path / "proj", synthetic, sizes={2: (W // 2, H // 3)})
+    with pytest.raises(FormatError, match=r"cam03\.mp4: frames are 160 x 80, camera 'cam03' was calibrated at"):
+        st.datasets.load(root)
+    (root / "videos" / "cam03.mp4").unlink()
+    (root / "videos" / "other.mp4").write_bytes(b"")
+    (root / "videos" / "x.mp4").write_bytes(b"")
+    with pytest.raises(FormatError, match="4 cameras .* but 5 videos"):
+        st.datasets.load(root)
+
+
+def test_cli_refuses_video_options_for_other_layouts(tmp_path, capsys):
+    from swarmtrack.cli import main
+    assert main(["track", "synthetic:frames=3", "-a", "pf", "--scale", "0.5", "--out", str(tmp_path / "r")]) == 2
+    assert "--scale: video-project options do not apply" in capsys.readouterr().err
+    brown = tmp_path / "brown"
+    st.datasets.brown.export_brown(make_sequence(frames=2, width=64, height=48, backgrounds=2), brown)
+    assert main(["track", str(brown), "-a", "pf", "--shape", str(brown / "BodyShapeParameters.txt"),
+                 "--out", str(tmp_path / "r")]) == 2
+    assert "--shape: a video-project option, but" in capsys.readouterr().err
