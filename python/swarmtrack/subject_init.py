@@ -8,7 +8,9 @@ First pose: the subject stands where the hull is; the heading is unknown and the
 person look alike in silhouettes, so every one of `headings` headings is tried: poses drawn around the
 standing pose at that heading are scored by the likelihood, and the best few headings are refined by a
 cross-entropy search over all 31 parameters (the elite's mean and spread, redrawn), keeping poses the hard
-prior accepts. The best pose found starts the tracker. Deterministic for a seed.
+prior accepts. When the best pose and the best one facing the other way score alike on one frame, a first
+track from each decides (`datasets.pose2sim`): the wrong way round fits the following frames worse.
+Deterministic for a seed.
 """
 from __future__ import annotations
 
@@ -59,19 +61,22 @@ def _draw(rng, mean, spread, n, lower, upper):
 
 def search_initial_pose(lik, body, position_xy, seed=0, headings=12, per_heading=150, keep=4, rounds=12,
                         samples=200, elite=20):
-    """The best pose found around (x, y) by heading hypotheses and a cross-entropy search (see the module).
+    """The best poses found around (x, y) by heading hypotheses and a cross-entropy search (see the module).
 
-    lik: a Likelihood with the first frame's observation set. Returns (pose, log-likelihood, details)."""
+    lik: a Likelihood with the first frame's observation set; headings: how many, evenly spread, or a list of
+    headings (rad) to try. Returns (candidates, details): up to `keep` (log-likelihood, pose) pairs, best first,
+    one per refined heading hypothesis."""
     rng = np.random.default_rng(seed)
     lower, upper = np.array(body.lower), np.array(body.upper)
     spread = _JOINT_SPREAD.copy()
     spread[POSITION] = [100.0, 100.0, 40.0]
+    hypotheses = ([2 * np.pi * k / headings for k in range(headings)] if np.isscalar(headings)
+                  else [float(h) for h in headings])
     first = []
-    for k in range(headings):
-        h = 2 * np.pi * k / headings
+    for h in hypotheses:
         mean = standing_pose(body, position_xy, h)
         s = spread.copy()
-        s[HEADING] = np.pi / headings
+        s[HEADING] = np.pi / len(hypotheses) if np.isscalar(headings) else 0.15
         poses = _draw(rng, mean, s, per_heading, lower, upper)
         poses[0] = mean
         poses = poses[np.asarray(body.is_valid(poses), dtype=bool)]
@@ -95,10 +100,22 @@ def search_initial_pose(lik, body, position_xy, seed=0, headings=12, per_heading
                 best_ll, best_pose = float(ll[order[0]]), poses[order[0]]
             mean = poses[order].mean(0)
             s = np.maximum(poses[order].std(0), 0.05 * spread)
-        results.append((best_ll, h, best_pose))
+        results.append((best_ll, h, np.asarray(best_pose, dtype=float)))
     results.sort(key=lambda x: -x[0])
-    best_ll, h, pose = results[0]
-    details = {"headings_tried": headings, "position_xy_mm": [float(v) for v in position_xy],
-               "refined": [{"start_heading_deg": float(np.degrees(hh)), "loglik": float(ll)} for ll, hh, _ in results],
-               "loglik": best_ll, "evaluations": headings * per_heading + keep * rounds * samples}
-    return np.asarray(pose, dtype=float), best_ll, details
+    details = {"headings_tried": len(hypotheses), "position_xy_mm": [float(v) for v in position_xy],
+               "refined": [{"start_heading_deg": float(np.degrees(h)) % 360,
+                            "heading_deg": float(np.degrees(p[HEADING])) % 360, "loglik": float(ll)}
+                           for ll, h, p in results],
+               "evaluations": len(hypotheses) * per_heading + len(results) * rounds * samples}
+    return [(ll, p) for ll, _, p in results], details
+
+
+def turned_away(candidates, min_turn=np.pi / 2):
+    """The best candidate whose heading differs from the best one's by more than min_turn (the subject seen
+    the other way round), or None."""
+    h0 = candidates[0][1][HEADING]
+    for ll, pose in candidates[1:]:
+        d = np.angle(np.exp(1j * (pose[HEADING] - h0)))
+        if abs(d) > min_turn:
+            return ll, pose
+    return None

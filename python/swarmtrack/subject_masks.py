@@ -6,8 +6,8 @@ its largest connected part is the subject. Only foreground within a margin of th
 so a bystander seen by fewer views, or not where the subject is, stays out of the subject's likelihood; holes
 enclosed by the subject's silhouette (skin or clothes the colour of the background) are filled.
 
-`refine(poses_by_frame, body)` learns the backgrounds again from the pixels the tracked model leaves free,
-which removes what the subject left in the first background by standing still.
+`refine(model_masks)` learns the backgrounds again from the pixels a tracked model leaves free, which removes
+what the subject left in the first background by standing still; pixels never left free are inpainted.
 """
 from __future__ import annotations
 
@@ -123,23 +123,29 @@ class SubjectMasks:
         v = self.subject_voxels(t)
         return float(self.grid.centres[v, 2].max() + 0.5 * self.grid.voxel_mm) if len(v) else float("nan")
 
-    def refine(self, model_masks) -> None:
+    def refine(self, model_masks, min_free=2, inpaint_px=7) -> None:
         """Learn the backgrounds again, each pixel from the sampled frames where model_masks(t) (per view,
-        nonzero = the tracked subject, widened) leaves it free; pixels never free keep the first estimate."""
+        nonzero = the tracked subject, widened) leaves it free. Pixels free in fewer than min_free of them
+        (where the subject's feet stayed, say) were never seen empty: they are filled in from their
+        surroundings (OpenCV's inpainting), which suits the floors and walls such places usually are."""
+        import cv2
         t0 = time.perf_counter()
+        occupied = [[np.asarray(m) > 0 for m in model_masks(int(t))] for t in self.sample]
         for c in range(len(self.cameras)):
             stack = self._stacks[c]
-            free = np.stack([np.asarray(model_masks(int(t))[c]) == 0 for t in self.sample])      # (k, H, W)
-            background = self.backgrounds[c].astype(float)
+            free = ~np.stack([occ[c] for occ in occupied])                              # (k, H, W)
             count = free.sum(0)
-            ok = count >= 1
             # The median of the free samples: sort with the occupied ones pushed past the end.
             values = np.where(free[..., None], stack, 1000).astype(np.int16)
             values.sort(axis=0)
-            mid = ((count - 1) // 2)[None, ..., None].repeat(3, -1)
-            median = np.take_along_axis(values, mid, axis=0)[0].astype(float)
-            background[ok] = median[ok]
-            self.backgrounds[c] = np.clip(np.rint(background), 0, 255).astype(np.uint8)
+            mid = np.maximum((count - 1) // 2, 0)[None, ..., None].repeat(3, -1)
+            median = np.take_along_axis(values, mid, axis=0)[0]
+            unseen = count < min_free
+            background = np.where(unseen[..., None], 0, median).astype(np.uint8)
+            if unseen.any():
+                background = cv2.inpaint(background, unseen.astype(np.uint8), inpaint_px, cv2.INPAINT_TELEA)
+            self.backgrounds[c] = background
+            self.timings.setdefault("unseen_fraction", []).append(float(unseen.mean()))
         with self._lock:
             self._hulls.clear()
             self._masks.clear()

@@ -90,6 +90,7 @@ class VoxelGrid:
             return out.reshape(cam.height, cam.width)
         out[pixels] = 255
         depth = float(np.median(np.asarray(cam.p_in_cam(np.ascontiguousarray(self.centres[idx])))[:, 2]))
-        r = int(round(0.5 * self.voxel_mm * cam.fx / max(depth, 1.0) + margin_px))
-        k = 2 * max(r, 1) + 1
-        return cv2.dilate(out.reshape(cam.height, cam.width), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+        r = max(1.0, 0.5 * self.voxel_mm * cam.fx / max(depth, 1.0) + margin_px)
+        # Within r of a marked pixel: a distance transform, much faster than dilating with a large disc.
+        far = cv2.distanceTransform(255 - out.reshape(cam.height, cam.width), cv2.DIST_L2, 5)
+        return np.where(far <= r, 255, 0).astype(np.uint8)

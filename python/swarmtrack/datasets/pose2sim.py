@@ -118,7 +118,8 @@ def _read_option_file(path, what, reader):
         raise FormatError(path, f"cannot read the {what}: {exc}") from None
 
 
-def _search_pose(root, body, cameras, store, masks, seed, start):
+def _search_pose(root, body, cameras, store, masks, seed, start, headings=12):
+    """[(log-likelihood, pose)] of the first frame's global search, best first."""
     import swarmtrack as st
     from swarmtrack import subject_init
     position = masks.position(0)
@@ -127,9 +128,9 @@ def _search_pose(root, body, cameras, store, masks, seed, start):
                          "--initial-pose FILE")
     lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
     lik.set_observation(_extractor(cameras).extract(store(0), masks(0)))
-    pose, _, details = subject_init.search_initial_pose(lik, body, position[:2], seed=seed)
-    start["search"] = details
-    return pose
+    candidates, details = subject_init.search_initial_pose(lik, body, position[:2], seed=seed, headings=headings)
+    start.setdefault("search", []).append(details)
+    return candidates
 
 
 def _extractor(cameras):
@@ -138,16 +139,19 @@ def _extractor(cameras):
 
 
 def _first_pass(body, cameras, store, masks, pose, n_frames, seed):
-    """The mean poses of a quick APSOPF track of every frame (the default preset, half the budget)."""
+    """({frame: mean pose}, mean best log-likelihood) of a quick APSOPF track of every frame (the default
+    preset, half the budget)."""
     import swarmtrack as st
     lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
     tracker = st.make_tracker("apsopf", lik, MotionPrior.from_std(body.motion_std), seed=int(seed), budget=500)
     tracker.initialise(pose)
     fx = _extractor(cameras)
-    poses = {0: np.asarray(pose, dtype=float)}
+    poses, scores = {0: np.asarray(pose, dtype=float)}, []
     for t in range(1, n_frames):
-        poses[t] = np.asarray(tracker.step(fx.extract(store(t), masks(t))).mean_pose, dtype=float)
-    return poses
+        est = tracker.step(fx.extract(store(t), masks(t)))
+        poses[t] = np.asarray(est.mean_pose, dtype=float)
+        scores.append(float(np.max(est.log_likelihoods)))
+    return poses, float(np.mean(scores))
 
 
 def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, refine=True, seed=0, cache_mb=512,
@@ -200,19 +204,28 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         body = subject_init.scaled_body(BodyModel.default(), height)
     start = {"shape": "given: " + str(shape) if shape is not None else "visual hull", "height_mm": height}
     given = _read_option_file(initial_pose, "initial pose", read_poses)[0] if initial_pose is not None else None
-    pose = given if given is not None else _search_pose(root, body, cameras, store, masks, seed, start)
+    candidates = None if given is not None else _search_pose(root, body, cameras, store, masks, seed, start)
+    pose = given if given is not None else candidates[0][1]
     timings["init_s"] = time.perf_counter() - t0
 
     if refine and n_frames > 1:
         # A first track over the whole sequence; the pixels its model leaves free give a cleaner background.
+        # Without a given start, one from the best pose and one from the best facing the other way: the
+        # wrong way round fits the following frames worse.
         t0 = time.perf_counter()
-        poses = _first_pass(body, cameras, store, masks, pose, n_frames, seed)
+        from swarmtrack.subject_init import turned_away
+        starts = [pose] + ([c[1] for c in [turned_away(candidates)] if c is not None] if candidates else [])
+        passes = [_first_pass(body, cameras, store, masks, p, n_frames, seed) for p in starts]
+        best = int(np.argmax([score for _, score in passes]))
+        poses, pose = passes[best][0], starts[best]
+        start["first_pass"] = [{"heading_deg": float(np.degrees(p[2])) % 360, "mean_loglik": score}
+                               for p, (_, score) in zip(starts, passes)]
         margin = [max(2, int(round(REFINE_MARGIN_MM * c.fx / 4000.0))) for c in cameras]
         masks.refine(lambda t: [model_silhouette(body, c, poses[t], dilate_px=m) for c, m in zip(cameras, margin)])
         timings["refine_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        if given is None:
-            pose = _search_pose(root, body, cameras, store, masks, seed, start)
+        if given is None:      # the first pose again on the cleaner masks, keeping the chosen heading
+            pose = _search_pose(root, body, cameras, store, masks, seed, start, headings=[pose[2]])[0][1]
         timings["init_s"] += time.perf_counter() - t0
     start["initial_pose"] = "given: " + str(initial_pose) if given is not None else "global search"
 
