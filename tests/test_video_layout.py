@@ -6,9 +6,6 @@ import pytest
 
 import swarmtrack as st
 from swarmtrack.datasets import pose2sim
-from swarmtrack.datasets.named_camera import NamedCamera
-from swarmtrack.datasets.pose2sim_toml import write_calibration_toml
-from swarmtrack.datasets.qualisys import write_qca
 from swarmtrack.errors import FormatError
 from swarmtrack.synth.generate import make_sequence
 
@@ -26,22 +23,17 @@ def _truth(seq, k):
 
 
 def _write_project(root, seq, calibration="qca", sizes=None):
-    """videos/camNN.mp4 and calibration/ for seq; sizes: per camera the (w, h) the video is written at."""
-    (root / "videos").mkdir(parents=True)
-    named = [NamedCamera(f"cam{c + 1:02d}", cam, (cam.width, cam.height)) for c, cam in enumerate(seq.cameras)]
-    if calibration == "qca":
-        write_qca(root / "calibration" / "Calib.qca.txt", named)
-    else:
-        write_calibration_toml(root / "calibration" / "Calib.toml", named)
-    for c, nc in enumerate(named):
-        size = (sizes or {}).get(c, nc.size)
-        out = cv2.VideoWriter(str(root / "videos" / f"{nc.name}.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 60.0, size)
-        assert out.isOpened()
-        for k in range(FRAMES):
-            img = seq.images(k * STEP)[c]
-            if size != nc.size:
-                img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
-            out.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    """videos/camNN.mp4 and calibration/ for every STEP-th frame of seq; sizes: per camera the (w, h) a video
+    is rewritten at instead."""
+    pose2sim.export(seq, root, frames=range(0, FRAMES * STEP, STEP), calibration=calibration)
+    for c, size in (sizes or {}).items():
+        path = root / "videos" / f"cam{c + 1:02d}.mp4"
+        src = cv2.VideoCapture(str(path))
+        frames = [cv2.resize(img, size, interpolation=cv2.INTER_AREA) for ok, img in iter(src.read, (False, None))]
+        src.release()
+        out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 60.0, size)
+        for img in frames:
+            out.write(img)
         out.release()
     return root
 

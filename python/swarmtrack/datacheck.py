@@ -162,7 +162,8 @@ def check_dataset(spec, load_options=None) -> dict:
     finally:
         cv2.utils.logging.setLogLevel(level)
     report["readable_frames"] = readable
-    report["silhouettes"] = ("masks" if seq.masks is not None else
+    report["silhouettes"] = ("estimated" if seq.metadata.get("layout") == "pose2sim" else
+                             "masks" if seq.masks is not None else
                              "background model" if seq.backgrounds is not None else None)
     report["background_frames"] = backgrounds
     if report["silhouettes"] is None:

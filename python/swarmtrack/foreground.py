@@ -24,7 +24,7 @@ class ForegroundOptions:
     threshold: int = 30             # largest channel difference from the background that counts as foreground
     mode_tol: int = 4               # frames within this (every channel) of a colour agree with it
     unsure_fraction: float = 0.1    # re-estimate by the mode where more frames than this differ from the median
-    shadow_low: float = 0.45        # a darker pixel is shadow when I / B lies in [shadow_low, shadow_high] ...
+    shadow_low: float = 0.6         # a darker pixel is shadow when I / B lies in [shadow_low, shadow_high] ...
     shadow_high: float = 0.92
     shadow_chroma: float = 0.08     # ... and the channel ratios differ by less than this
     open_px: int = 3                # opening (speckle) and closing (gap) kernel sizes

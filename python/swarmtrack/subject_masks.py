@@ -85,14 +85,20 @@ class SubjectMasks:
         return voxels
 
     def _region(self, voxels, c):
-        """The pixels of view c within margin_mm (at the subject's depth) of the subject's voxels."""
+        """The pixels of view c within margin_mm (at the subject's depth) of the subject's voxels and of the
+        columns under them down to the floor (the subject stands on it: feet and legs the hull missed, where
+        they match the floor, are in the region all the same)."""
         cam = self.cameras[c]
         if not len(voxels):
             return np.zeros((cam.height, cam.width), dtype=np.uint8)
         depth = float(np.median(np.asarray(cam.p_in_cam(np.ascontiguousarray(self.grid.centres[voxels])))[:, 2]))
-        flag = np.zeros(len(self.grid.centres), dtype=bool)
-        flag[voxels] = True
-        return self.grid.project(flag, c, margin_px=self.margin_mm * cam.fx / max(depth, 1.0))
+        nx, ny, nz = self.grid.shape
+        ix, iy, iz = np.unravel_index(voxels, self.grid.shape)
+        column = np.zeros((nx, ny), dtype=bool)
+        column[ix, iy] = True
+        flag = np.zeros(self.grid.shape, dtype=bool)
+        flag[:, :, : iz.max() + 1] = column[:, :, None]
+        return self.grid.project(flag.ravel(), c, margin_px=self.margin_mm * cam.fx / max(depth, 1.0))
 
     def masks(self, t):
         with self._lock:

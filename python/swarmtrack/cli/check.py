@@ -47,7 +47,8 @@ def _lines(r):
     if "readable_frames" in r:
         yield f"readable frames: {r['readable_frames']} of {r['n_frames']}"
         bg = r["background_frames"]
-        yield "silhouettes: " + {"masks": "ready-made foreground masks", None: "none"}.get(
+        yield "silhouettes: " + {"masks": "ready-made foreground masks", None: "none",
+                                 "estimated": "estimated from the videos (temporal background, visual hull)"}.get(
             r["silhouettes"], f"background model from {bg} frames per camera")
     if "body" in r:
         b = r["body"]

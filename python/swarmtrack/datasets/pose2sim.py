@@ -238,3 +238,36 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
                               "working_sizes": work_sizes, "scale": scale, "timings": timings,
                               "start": start, "overlay_scale": 1.0},
                     feature_options=dict(FEATURE_OPTIONS))
+
+
+def export(seq, folder, frames=None, calibration="qca", fps=None):
+    """Write seq as a Pose2Sim project: videos/camNN.mp4 ('mp4v') of the given frames (default all) and
+    calibration/Calib.qca.txt (or Calib.toml with calibration="toml"). Returns the folder."""
+    import cv2
+
+    from swarmtrack.datasets.named_camera import NamedCamera
+    from swarmtrack.datasets.pose2sim_toml import write_calibration_toml
+    from swarmtrack.datasets.qualisys import write_qca
+    folder = Path(folder)
+    indices = list(range(len(seq))) if frames is None else [int(t) for t in frames]
+    named = [NamedCamera(f"cam{c + 1:02d}", cam, (cam.width, cam.height)) for c, cam in enumerate(seq.cameras)]
+    if calibration == "qca":
+        write_qca(folder / "calibration" / "Calib.qca.txt", named)
+    elif calibration == "toml":
+        write_calibration_toml(folder / "calibration" / "Calib.toml", named)
+    else:
+        raise ValueError(f"calibration: expected 'qca' or 'toml', got {calibration!r}")
+    (folder / "videos").mkdir(parents=True, exist_ok=True)
+    for c, nc in enumerate(named):
+        path = folder / "videos" / f"{nc.name}.mp4"
+        out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps or seq.fps), nc.size)
+        if not out.isOpened():
+            raise OSError(f"{path}: OpenCV cannot write MP4 ('mp4v') video here")
+        try:
+            for t in indices:
+                img = seq.images(t)[c]
+                out.write(cv2.cvtColor(img, cv2.COLOR_GRAY2BGR if img.ndim == 2 else cv2.COLOR_RGB2BGR))
+        finally:
+            out.release()
+    return folder
+
