@@ -103,10 +103,16 @@ def test_video_and_calibration_mismatch_errors(tmp_path, synthetic):
     root = _write_project(tmp_path / "proj", synthetic, sizes={2: (W // 2, H // 3)})
     with pytest.raises(FormatError, match=r"cam03\.mp4: frames are 160 x 80, camera 'cam03' was calibrated at"):
         st.datasets.load(root)
+    (root / "videos" / "cam03.mp4").write_bytes(b"not a video")
+    with pytest.raises(FormatError, match=r"cam03\.mp4: not a readable video"):
+        st.datasets.load(root)
     (root / "videos" / "cam03.mp4").unlink()
     (root / "videos" / "other.mp4").write_bytes(b"")
     (root / "videos" / "x.mp4").write_bytes(b"")
     with pytest.raises(FormatError, match="4 cameras .* but 5 videos"):
+        st.datasets.load(root)
+    (root / "calibration" / "Calib.qca.txt").write_text("<calibration><cameras/></calibration>")
+    with pytest.raises(FormatError, match=r"Calib\.qca\.txt: not a Qualisys calibration"):
         st.datasets.load(root)
 
 

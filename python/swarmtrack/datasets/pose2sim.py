@@ -169,7 +169,8 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
     if not videos:
         raise FormatError(root / "videos", "no video files (.mp4, .avi, .mov, .mkv)")
     sources, cameras_full = [], []
-    for nc, vpath in pair_videos(named, videos, calib_path):
+    pairs = pair_videos(named, videos, calib_path)
+    for nc, vpath in pairs:
         src = VideoFile(vpath)
         sources.append(src)
         cameras_full.append(fit_to_video(nc, src.width, src.height, vpath))
@@ -214,13 +215,16 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         # wrong way round fits the following frames worse.
         t0 = time.perf_counter()
         from swarmtrack.subject_init import turned_away
-        starts = [pose] + ([c[1] for c in [turned_away(candidates)] if c is not None] if candidates else [])
+        other = turned_away(candidates) if candidates else None
+        starts = [pose] if other is None else [pose, other[1]]
         passes = [_first_pass(body, cameras, store, masks, p, n_frames, seed) for p in starts]
         best = int(np.argmax([score for _, score in passes]))
         poses, pose = passes[best][0], starts[best]
         start["first_pass"] = [{"heading_deg": float(np.degrees(p[2])) % 360, "mean_loglik": score}
                                for p, (_, score) in zip(starts, passes)]
-        margin = [max(2, int(round(REFINE_MARGIN_MM * c.fx / 4000.0))) for c in cameras]
+        centre = np.ascontiguousarray(body.joint_centres(pose)[:1])
+        margin = [max(2, int(round(REFINE_MARGIN_MM * c.fx / float(np.asarray(c.p_in_cam(centre))[0, 2]))))
+                  for c in cameras]
         masks.refine(lambda t: [model_silhouette(body, c, poses[t], dilate_px=m) for c, m in zip(cameras, margin)])
         timings["refine_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
@@ -233,7 +237,7 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
                     masks=masks, motion_prior=MotionPrior.from_std(body.motion_std), initial_pose=pose,
                     fps=sources[0].fps or 60.0,
                     metadata={"layout": "pose2sim", "path": str(root), "calibration": str(calib_path),
-                              "camera_names": [nc.name for nc, _ in pair_videos(named, videos, calib_path)],
+                              "camera_names": [nc.name for nc, _ in pairs],
                               "videos": [str(s.path) for s in sources], "video_sizes": sizes,
                               "working_sizes": work_sizes, "scale": scale, "timings": timings,
                               "start": start, "overlay_scale": 1.0},
