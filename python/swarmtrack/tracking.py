@@ -328,7 +328,7 @@ def _progress_bar(enabled, total, initial, desc):
 def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None, frames=None, progress=True,
                    likelihood_options=None, dataset=None, plots=True, exports=True, preset="default",
                    self_intersection_tolerance_mm=0.0, fix_initial=False, periodic_dofs=None, read_ahead=True,
-                   **options) -> dict:
+                   extra=None, **options) -> dict:
     """Track seq with one strategy and return the result dict; with out_dir, write the result directory.
 
     algorithm: pf, apf, psopf or apsopf; budget: likelihood evaluations per frame; threads: likelihood
@@ -340,9 +340,10 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     pose fails the hard prior (result["initial_fix"] says by how much it moved); periodic_dofs: the DOFs
     that turn freely (BodyModel.with_periodic_dofs; None: the body's own, by default the heading);
     read_ahead: read and extract the next frame on a thread of its own while the loop scores and logs
-    (swarmtrack.read_ahead; the result is the same either way). An out_dir holding a finished
-    run of the same configuration returns that result; one holding a partial run resumes it (see the module's
-    notes).
+    (swarmtrack.read_ahead; the result is the same either way); extra: more entries for result.json (what
+    the data set's preparation found, say; not part of the configuration). An out_dir holding a finished
+    run of the same configuration returns that result; one holding a partial run resumes it (see the
+    module's notes).
     """
     import swarmtrack as st
     from swarmtrack.hard_prior import start_pose
@@ -429,7 +430,7 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     result = summarise(config, records, {"threads": int(threads), "tracker_options": repr(tracker.options),
                                          "wall_seconds": time.perf_counter() - wall, "machine": _machine(),
                                          "resumed_from_frame": start + len(done) if done else None,
-                                         "initial_fix": initial_fix})
+                                         "initial_fix": initial_fix, **(extra or {})})
     if out is not None:
         write_result_dir(out, result, seq, plots=plots, exports=exports)
     return result
