@@ -7,14 +7,8 @@ import numpy as np
 import pytest
 
 from swarmtrack.datasets.sequence import Sequence
-from swarmtrack.heldout_view import (
-    cone_outline_points,
-    held_out_views,
-    mask_iou,
-    model_silhouette,
-    silhouette_iou,
-    views_subset,
-)
+from swarmtrack.heldout_view import held_out_views, mask_iou, silhouette_iou, views_subset
+from swarmtrack.model_silhouette import cone_outline_points, model_silhouette
 from swarmtrack.reference.scene import Scene, paint_body
 
 
@@ -31,7 +25,7 @@ def test_silhouette_covers_the_cones_and_nothing_far_from_them(scene):
     body = scene.body
     rng = np.random.default_rng(0)
     for cam in scene.cameras:
-        ours = model_silhouette(body, scene.pose, cam) > 0
+        ours = model_silhouette(body, cam, scene.pose) > 0
         quads = _true_mask(scene, scene.pose, cam) > 127         # the likelihood's outline (antialiased), no caps
         assert (ours & quads).sum() >= 0.97 * quads.sum()
         assert ours.sum() < 1.2 * quads.sum()
@@ -46,7 +40,7 @@ def test_silhouette_covers_the_cones_and_nothing_far_from_them(scene):
         assert grown[uv[inside, 1], uv[inside, 0]].mean() > 0.995
         moved = scene.pose.copy()
         moved[3:6] += 250.0 * np.asarray(cam.R)[0]               # 25 cm to the side, as this camera sees it
-        assert mask_iou(model_silhouette(body, moved, cam), ours) < 0.6
+        assert mask_iou(model_silhouette(body, cam, moved), ours) < 0.6
 
 
 def test_mask_iou_and_bad_input(body, scene):
@@ -65,7 +59,7 @@ def test_mask_iou_and_bad_input(body, scene):
 def _sequence(scene, T=3):
     poses = np.repeat(scene.pose[None], T, axis=0)
     poses[:, 3] += np.arange(T) * 40.0                            # walking along x
-    masks = [[model_silhouette(scene.body, p, c) for c in scene.cameras] for p in poses]
+    masks = [[model_silhouette(scene.body, c, p) for c in scene.cameras] for p in poses]
     return Sequence("synthetic", scene.cameras, scene.body, T, frames=lambda t: [m.copy() for m in masks[t]],
                     masks=lambda t: masks[t]), poses
 

@@ -233,3 +233,27 @@ def test_the_resume_log_is_flushed_every_frame_and_synced_at_most_once_a_second(
     track_sequence(seq, "pf", seed=0, out_dir=tmp_path / "run", plots=False, exports=False, **FAST)
     assert seen == list(range(1, len(seq) + 1))
     assert len(synced) == 1                       # at the end only (result.json has its own atomic write)
+
+
+def test_cli_evidence_scores_each_held_out_view(capsys, tmp_path):
+    # --evidence: one more track per camera without it, whose model in that camera overlaps the view's
+    # foreground (the likelihood's silhouette map, shadows and noise included) about as well as the true
+    # pose does; a lost track would score near 0. Without the learned models the keypoint peer says why it
+    # was skipped.
+    from swarmtrack.evidence import foreground
+    from swarmtrack.heldout_view import silhouette_iou
+    seq = dataspec.open_dataset(SPEC)
+    out = tmp_path / "e"
+    assert main(["track", SPEC, "-a", "apf", "--budget", "300", "--out", str(out), "--no-plots", "--evidence",
+                 "--quiet"]) == 0
+    ev = json.loads((out / "result.json").read_text())["evidence"]
+    views = ev["held_out_view"]["views"]
+    assert sorted(views) == ["1", "2", "3", "4"]
+    for v, r in views.items():
+        c = int(v) - 1
+        truth = silhouette_iou(seq.body, seq.ground_truth.poses, seq.cameras[c], lambda t: foreground(seq)(t)[c])
+        assert 0.6 * truth.mean() < r["mean_iou"] <= 1 and len(r["per_frame"]) == 6, (v, r["mean_iou"], truth)
+        assert c + 1 not in r["tracked_with"] and len(r["tracked_with"]) == 3
+    assert "distance" in ev["keypoint_peer"] or "swarmtrack fetch-models" in ev["keypoint_peer"]["skipped"]
+    assert main(["track", SPEC, "-a", "apf", "--out", str(tmp_path / "f"), "--frames", "0:3", "--evidence"]) == 2
+    assert "--evidence: track the whole sequence" in capsys.readouterr().err

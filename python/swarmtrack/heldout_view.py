@@ -11,49 +11,9 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import cv2
 import numpy as np
 
-SUBPIXEL = 4          # bits of sub-pixel precision of the filled outlines (OpenCV's shift)
-ELLIPSE_SAMPLES = 24  # points on each end ellipse of a limb cone
-
-
-def cone_outline_points(body, pose, samples=ELLIPSE_SAMPLES) -> np.ndarray:
-    """World points (10, 2 * samples, 3) on both end ellipses of every limb cone of one pose (31,)."""
-    frames = np.asarray(body.limb_frames(np.ascontiguousarray(np.atleast_2d(pose), dtype=float)))[0]
-    limbs, lengths = np.asarray(body.limbs), np.asarray(body.cone_lengths)
-    theta = np.linspace(0, 2 * np.pi, samples, endpoint=False)
-    out = np.empty((len(frames), 2 * samples, 3))
-    for k, F in enumerate(frames):
-        X, Y, Z, o = F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3]
-        for e, s in enumerate((0.0, lengths[k])):
-            a, b = limbs[k, e] * limbs[k, 2], limbs[k, e] * limbs[k, 3]      # the end's semi-axes
-            ring = o + s * Z + np.outer(a * np.cos(theta), X) + np.outer(b * np.sin(theta), Y)
-            out[k, e * samples:(e + 1) * samples] = ring
-    return out
-
-
-def model_silhouette(body, pose, camera, size=None) -> np.ndarray:
-    """The body model of one pose (31,) seen by camera: uint8 (H, W) mask, 255 inside.
-
-    A truncated cone is the convex hull of its two end ellipses, so each limb's silhouette is the convex
-    hull of their projections (exact up to the lens distortion's bending of straight lines); limbs
-    partly behind the camera are left out. size: (width, height), default the camera's."""
-    w, h = size or (camera.width, camera.height)
-    if w <= 0 or h <= 0:
-        raise ValueError(f"model_silhouette: image size {w} x {h}: give size=(width, height) for this camera")
-    pts = cone_outline_points(body, pose)
-    uv, front = camera.project(np.ascontiguousarray(pts.reshape(-1, 3)))
-    uv, front = uv.reshape(len(pts), -1, 2), front.reshape(len(pts), -1)
-    out = np.zeros((h, w), np.uint8)
-    scale = 1 << SUBPIXEL
-    lim = 4 * max(w, h)            # far outside the image the fixed-point coordinates would overflow
-    for k in range(len(pts)):
-        if not front[k].all() or np.abs(uv[k]).max() > lim:
-            continue
-        hull = cv2.convexHull(np.round(uv[k] * scale).astype(np.int32))
-        cv2.fillConvexPoly(out, hull, 255, cv2.LINE_8, SUBPIXEL)
-    return out
+from swarmtrack.model_silhouette import model_silhouette
 
 
 def mask_iou(a, b) -> float:
@@ -85,7 +45,7 @@ def silhouette_iou(body, poses, camera, masks, frames=None) -> np.ndarray:
         if (camera.width, camera.height) not in ((0, 0), (m.shape[1], m.shape[0])):
             raise ValueError(f"silhouette_iou: frame {t}: mask is {m.shape[1]} x {m.shape[0]}, camera is "
                              f"{camera.width} x {camera.height}; give masks at the camera's resolution")
-        out[k] = mask_iou(model_silhouette(body, pose, camera, (m.shape[1], m.shape[0])), m)
+        out[k] = mask_iou(model_silhouette(body, camera, pose, size=(m.shape[1], m.shape[0])), m)
     return out
 
 
@@ -102,6 +62,7 @@ def views_subset(seq, views):
         frames=lambda t: pick(seq.frames(t)),
         backgrounds=None if seq.backgrounds is None else (lambda c: seq.backgrounds(views[c])),
         masks=None if seq.masks is None else (lambda t: pick(seq.masks(t))),
+        read_into=None,                                  # it would read every camera
         metadata={**seq.metadata, "views": views})
 
 

@@ -1,12 +1,11 @@
-"""The body model's silhouette in a camera: its 10 limb cones drawn filled, as the likelihood outlines them.
-
-Each limb is the quadrilateral between its two side lines (the axis ends offset perpendicular to the axis
-and the viewing ray by the mean radius) with a disc at each end, so joints close up; a limb with an end
-behind the camera is left out. Used to widen the tracked subject into the region its background is
-hidden by, and to compare the model with a view's foreground.
+"""The body model's silhouette in a camera: `model_silhouette` fills each limb cone exactly (the convex
+hull of its two end ellipses' projections), to compare the model with a view's foreground and to widen
+the tracked subject into the region its background is hidden by; `limb_outlines` gives each limb as the
+quadrilateral between its side lines with end radii, for drawing overlays.
 """
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 
@@ -35,16 +34,45 @@ def limb_outlines(body, camera, pose) -> list:
     return out
 
 
-def model_silhouette(body, camera, pose, dilate_px=0) -> np.ndarray:
-    """uint8 (H, W) 0 / 255 mask of the model in camera (its width x height), widened by dilate_px."""
-    import cv2
-    out = np.zeros((camera.height, camera.width), dtype=np.uint8)
-    for quad, radii in limb_outlines(body, camera, pose):
-        if not np.all(np.isfinite(quad)) or np.abs(quad).max() > 1e5:
+SUBPIXEL = 4          # bits of sub-pixel precision of the filled outlines (OpenCV's shift)
+ELLIPSE_SAMPLES = 24  # points on each end ellipse of a limb cone
+
+
+def cone_outline_points(body, pose, samples=ELLIPSE_SAMPLES) -> np.ndarray:
+    """World points (10, 2 * samples, 3) on both end ellipses of every limb cone of one pose (31,)."""
+    frames = np.asarray(body.limb_frames(np.ascontiguousarray(np.atleast_2d(pose), dtype=float)))[0]
+    limbs, lengths = np.asarray(body.limbs), np.asarray(body.cone_lengths)
+    theta = np.linspace(0, 2 * np.pi, samples, endpoint=False)
+    out = np.empty((len(frames), 2 * samples, 3))
+    for k, F in enumerate(frames):
+        X, Y, Z, o = F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3]
+        for e, s in enumerate((0.0, lengths[k])):
+            a, b = limbs[k, e] * limbs[k, 2], limbs[k, e] * limbs[k, 3]      # the end's semi-axes
+            ring = o + s * Z + np.outer(a * np.cos(theta), X) + np.outer(b * np.sin(theta), Y)
+            out[k, e * samples:(e + 1) * samples] = ring
+    return out
+
+
+def model_silhouette(body, camera, pose, dilate_px=0, size=None) -> np.ndarray:
+    """The body model of one pose (31,) seen by camera: uint8 (H, W) 0 / 255 mask, widened by dilate_px.
+
+    A truncated cone is the convex hull of its two end ellipses, so each limb's silhouette is the convex
+    hull of their projections (exact up to the lens distortion's bending of straight lines); limbs
+    partly behind the camera are left out. size: (width, height), default the camera's."""
+    w, h = size or (camera.width, camera.height)
+    if w <= 0 or h <= 0:
+        raise ValueError(f"model_silhouette: image size {w} x {h}: give size=(width, height) for this camera")
+    pts = cone_outline_points(body, pose)
+    uv, front = camera.project(np.ascontiguousarray(pts.reshape(-1, 3)))
+    uv, front = uv.reshape(len(pts), -1, 2), front.reshape(len(pts), -1)
+    out = np.zeros((h, w), np.uint8)
+    scale = 1 << SUBPIXEL
+    lim = 4 * max(w, h)            # far outside the image the fixed-point coordinates would overflow
+    for k in range(len(pts)):
+        if not front[k].all() or np.abs(uv[k]).max() > lim:
             continue
-        cv2.fillConvexPoly(out, np.rint(quad).astype(np.int32), 255)
-        for (u, v), r in zip(((quad[0] + quad[3]) / 2, (quad[1] + quad[2]) / 2), radii):   # the axis ends
-            cv2.circle(out, (int(round(u)), int(round(v))), int(round(r)), 255, -1)
+        hull = cv2.convexHull(np.round(uv[k] * scale).astype(np.int32))
+        cv2.fillConvexPoly(out, hull, 255, cv2.LINE_8, SUBPIXEL)
     if dilate_px > 0:
         k = 2 * int(dilate_px) + 1
         out = cv2.dilate(out, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))

@@ -9,7 +9,7 @@ from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
             "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0, "periodic_dofs": None,
-            "video": False, "plots": True, "quiet": False,
+            "video": False, "plots": True, "quiet": False, "evidence": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
             "scale": None, "shape": None, "initial_pose": None}
 
@@ -48,6 +48,10 @@ def add_parser(sub):
     O.common_arguments(p)
     p.add_argument("--video", action="store_true", default=None,
                    help="also write overlay.mp4: the tracked model on the (up to 4) views")
+    p.add_argument("--evidence", action="store_true", default=None,
+                   help="evidence without ground truth, into result.json: for each camera, the IoU of the model "
+                        "tracked without it with its foreground (one more track per camera), and the distance to "
+                        "a triangulated keypoint peer when the models are fetched (docs/evidence.md)")
     p.add_argument("--no-plots", dest="plots", action="store_false", default=None,
                    help="skip error.png and likelihood.png")
     p.add_argument("--fix-initial", action="store_true", default=None,
@@ -61,6 +65,29 @@ def add_parser(sub):
                         "heading 2 when its limits span a whole turn; 'none' for no periodic DOF)")
     O.add_dataset_options(p)
     return p
+
+
+def _add_evidence(seq, result, out_dir, frames, quiet, track_options) -> dict:
+    """result with "evidence" (swarmtrack.evidence), result.json rewritten atomically."""
+    import json
+    from pathlib import Path
+
+    from swarmtrack import evidence
+    from swarmtrack.textfiles import write_atomically
+    from swarmtrack.tracking import RESULT_FILE, poses_of, track_sequence
+    if frames is not None or len(result["frames"]) != len(seq):
+        raise UserError("--evidence: track the whole sequence (leave out --frames)")
+
+    def track_fn(sub):
+        return poses_of(track_sequence(sub, out_dir=None, progress=False, plots=False, **track_options))
+
+    if not quiet:
+        print(f"evidence: {len(seq.cameras)} more tracks, one without each camera ...", file=sys.stdout)
+    result = {**result, "evidence": evidence.gather(seq, poses_of(result), track_fn)}
+    write_atomically(Path(out_dir) / RESULT_FILE, json.dumps(result, indent=1) + "\n")
+    if not quiet:
+        print("evidence: " + evidence.summary(result["evidence"]), file=sys.stdout)
+    return result
 
 
 def run(args):
@@ -103,7 +130,11 @@ def run(args):
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
                             self_intersection_tolerance_mm=tolerance, fix_initial=bool(s["fix_initial"]),
                             periodic_dofs=periodic, extra=extra, **tracker_options)
-    # Evidence without ground truth (held-out-view IoU, a keypoint peer; issue #23) goes into result.json here.
+    if s["evidence"]:
+        result = _add_evidence(seq, result, s["out"], frames, quiet,
+                               dict(algorithm=algorithm, seed=int(s["seed"]), threads=threads, budget=budget,
+                                    preset=s["preset"], self_intersection_tolerance_mm=tolerance,
+                                    fix_initial=bool(s["fix_initial"]), periodic_dofs=periodic, **tracker_options))
     fix = result.get("initial_fix")
     if fix and not quiet:
         clamped = (f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, "
