@@ -19,29 +19,41 @@ deps:
 	fi
 	$(PIP) install -q $(BUILD_TOOLS)
 
-# The package with its test extras; the build folder is kept so rebuilds are incremental.
+# The package's own Release build folder (one per Python), kept so rebuilds are incremental; cpp-test
+# builds its test binary there too, so the core is compiled once for both.
+PY_BUILD := build/py-$(shell $(PYTHON) -c 'import sys; print(sys.implementation.cache_tag)')
+
+# The package with its test extras.
 install: deps
-	$(PIP) install -q --no-build-isolation -e ".[test,dask]"
+	$(PIP) install -q --no-build-isolation -C build-dir=$(PY_BUILD) -e ".[test,dask]"
 
-cpp-test: deps
-	cmake -S . -B build-cpp -G Ninja -DCMAKE_BUILD_TYPE=Release -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF
-	cmake --build build-cpp -j $(JOBS)
-	ctest --test-dir build-cpp --output-on-failure
+# The C++ tests in the package's Release build (the next install turns SWARMTRACK_TESTS off again there).
+cpp-test: install
+	cmake -S . -B $(PY_BUILD) -DSWARMTRACK_TESTS=ON
+	cmake --build $(PY_BUILD) -j $(JOBS) --target swarmtrack_tests
+	ctest --test-dir $(PY_BUILD) --output-on-failure
 
-# The C++ tests under AddressSanitizer and UndefinedBehaviorSanitizer.
+# The sanitizer builds: the core and the test binary only, at -O1 with line tables (-g1): about half the
+# compile time of -O2 -g, whose full debug information GCC builds twice for the largest kernels.
+SANITIZER_BUILD := -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF
+
+# Every C++ test under AddressSanitizer and UndefinedBehaviorSanitizer (all of them touch buffers or
+# integer arithmetic; their inputs are small), in one process.
 test-sanitize: deps
-	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF \
-	  -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_SANITIZE=ON
-	cmake --build build-asan -j $(JOBS)
-	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan --output-on-failure
+	cmake -S . -B build-asan $(SANITIZER_BUILD) -DSWARMTRACK_SANITIZE=ON
+	cmake --build build-asan -j $(JOBS) --target swarmtrack_tests
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build-asan/swarmtrack_tests
 
-# The C++ tests under ThreadSanitizer (the pool and the parallel searches); without address-space
-# randomisation, which TSan's memory layout may not accept.
+# The C++ tests that run threads (the pool, its shares and teams, the parallel searches and batches, the
+# extractor's pool) under ThreadSanitizer; without address-space randomisation, which TSan's memory
+# layout may not accept.
+TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:FusedSearch*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*
 test-tsan: deps
-	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF \
-	  -DSWARMTRACK_BENCH=OFF -DCMAKE_CXX_FLAGS=-fsanitize=thread -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
-	cmake --build build-tsan -j $(JOBS)
-	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_tests
+	cmake -S . -B build-tsan $(SANITIZER_BUILD) -DCMAKE_CXX_FLAGS=-fsanitize=thread \
+	  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
+	cmake --build build-tsan -j $(JOBS) --target swarmtrack_tests
+	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_tests --gtest_filter='$(TSAN_TESTS)'
 
 pytest: install
 	$(PYTHON) -m pytest -q
@@ -64,4 +76,4 @@ bench: install
 	$(PYTHON) -m swarmtrack.cli bench --json bench.json
 
 clean:
-	rm -rf build build-cpp build-asan build-tsan demo-out
+	rm -rf build build-asan build-tsan demo-out

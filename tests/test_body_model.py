@@ -34,7 +34,9 @@ def test_marker_order_is_humaneva(body):
 
 def test_limits_and_self_intersection_match_reference(body):
     rng = np.random.default_rng(1)
-    q = random_poses(body, 400, rng, spread=2.5)
+    # 150 poses (was 400): the reference's brute-force segment distances take ~0.05 s CPU a pose; half of
+    # them intersect (asserted below: both outcomes must be present).
+    q = random_poses(body, 150, rng, spread=2.5)
     q[::7, 9] = 0.4  # some knees out of limits
     np.testing.assert_array_equal(body.within_limits(q), ref.within_limits(q, body.lower, body.upper))
     cpp = body.self_intersecting(q)

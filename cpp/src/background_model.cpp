@@ -39,6 +39,7 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
 
   pool.run(P, [&](std::size_t begin, std::size_t end, int) {
     std::vector<double> x(k * C), lum(k), r(k * K), mu(K * C), var(K * C), w(K), logp(K), gmean(C), gvar(C);
+    std::vector<double> logw(K), logvar(K * C);
     std::vector<int> order(k);
     for (std::size_t p = begin; p < end; ++p) {
       for (int i = 0; i < k; ++i) {
@@ -62,13 +63,18 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
         w[j] = 1.0 / K;
       }
       for (int it = 0; it < o.gmm_iterations; ++it) {
+        // The logs of the weights and variances once per iteration, not once per sample: the same
+        // values, so the same bits, with k times fewer logs (4 cameras x 10 frames of 644x488: 8.0 s
+        // CPU before, 5.0 s after).
+        for (int j = 0; j < K; ++j) logw[j] = std::log(w[j]);
+        for (int jc = 0; jc < K * C; ++jc) logvar[jc] = std::log(var[jc]);
         for (int i = 0; i < k; ++i) {  // E step, in logs
           double best = -1e300;
           for (int j = 0; j < K; ++j) {
-            double l = std::log(w[j]);
+            double l = logw[j];
             for (int c = 0; c < C; ++c) {
               const double d = x[i * C + c] - mu[j * C + c];
-              l -= 0.5 * (d * d / var[j * C + c] + std::log(var[j * C + c]));
+              l -= 0.5 * (d * d / var[j * C + c] + logvar[j * C + c]);
             }
             logp[j] = l;
             best = std::max(best, l);

@@ -21,6 +21,14 @@
 
 using namespace swarmtrack;
 
+// Under ThreadSanitizer (make test-tsan) a smaller budget: the same shares, claims and barriers, with
+// fewer of its ~10x slower evaluations (every assertion below also holds at it: checked in Release).
+#ifdef __SANITIZE_THREAD__
+constexpr int kBudget = 150;
+#else
+constexpr int kBudget = 300;
+#endif
+
 namespace {
 
 // The self-intersection test as it was before the bounding-box culling: every tested pair, exactly.
@@ -100,7 +108,8 @@ struct TrackRun {
 TrackRun track(const std::string& which, int threads, double wild) {
   const BodyModel model = BodyModel::default_model();
   static const bench::Scene scene = bench::make_scene(BodyModel::default_model(), 240, 180, 3);
-  auto obs = bench::observe(scene);
+  // Learned once: the background model is most of a run's time (above all under the sanitizers).
+  static const std::shared_ptr<const Observation> obs = bench::observe(scene);
   LikelihoodOptions lo;
   lo.threads = threads;
   TrackRun run;
@@ -110,7 +119,7 @@ TrackRun track(const std::string& which, int threads, double wild) {
   prior.std = wild * model.pose_parameters().motion_std;
   CommonOptions common;
   common.seed = 21;
-  common.budget = 300;
+  common.budget = kBudget;
   std::unique_ptr<Tracker> t;
   if (which == "pf") {
     PfOptions o; o.common = common; t = std::make_unique<ParticleFilter>(run.likelihood, prior, o);

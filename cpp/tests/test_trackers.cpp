@@ -43,11 +43,20 @@ TEST(Apf, BetaGivesTheSurvivalRate) {
   }
 }
 
+// Under ThreadSanitizer (make test-tsan) a smaller budget: the same shares, claims and barriers, with
+// fewer of its ~10x slower evaluations (every assertion below also holds at it: checked in Release).
+#ifdef __SANITIZE_THREAD__
+constexpr int kBudget = 120;
+#else
+constexpr int kBudget = 400;
+#endif
+
 namespace {
 std::vector<Estimate> track(int threads, std::uint64_t seed, const std::string& which) {
   const BodyModel model = BodyModel::default_model();
   static const bench::Scene scene = bench::make_scene(BodyModel::default_model(), 240, 180, 3);
-  auto obs = bench::observe(scene);
+  // Learned once: the background model is most of a run's time (above all under the sanitizers).
+  static const std::shared_ptr<const Observation> obs = bench::observe(scene);
   LikelihoodOptions lo;
   lo.threads = threads;
   auto lik = std::make_shared<Likelihood>(model, scene.cameras, lo);
@@ -57,7 +66,7 @@ std::vector<Estimate> track(int threads, std::uint64_t seed, const std::string& 
   std::unique_ptr<Tracker> t;
   CommonOptions common;
   common.seed = seed;
-  common.budget = 400;
+  common.budget = kBudget;
   if (which == "pf") {
     PfOptions o; o.common = common; t = std::make_unique<ParticleFilter>(lik, prior, o);
   } else if (which == "apf") {
@@ -83,7 +92,7 @@ TEST(Trackers, SameSeedSameResultOnOneOrTwoThreads) {
       EXPECT_EQ(a[f].particles, b[f].particles) << which;
       EXPECT_EQ(a[f].weights, b[f].weights) << which;
       EXPECT_EQ(a[f].evaluations, b[f].evaluations) << which;
-      EXPECT_LE(a[f].evaluations, 400) << which;
+      EXPECT_LE(a[f].evaluations, kBudget) << which;
     }
     EXPECT_NE(a.back().particles, c.back().particles) << which;
   }
