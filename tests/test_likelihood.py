@@ -41,7 +41,9 @@ def _perturbed(body, pose, rng, n, scale):
     dict(use_edges=False),
     dict(use_silhouettes=False),
     dict(self_occlusion=True),
-], ids=["default", "dense", "silhouette-only", "edges-only", "self-occlusion"])
+    dict(edge_cost_exponent=1.0, silhouette_cost_exponent=0.5),
+    dict(edge_cost_exponent=3.0, self_occlusion=True),
+], ids=["default", "dense", "silhouette-only", "edges-only", "self-occlusion", "costs", "costs-self-occlusion"])
 def test_matches_reference(scene, observation, body, options):
     lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options))
     lik.set_observation(observation)
@@ -54,6 +56,18 @@ def test_matches_reference(scene, observation, body, options):
     np.testing.assert_allclose(cpp, ref, rtol=0, atol=1e-9)
     for i in (0, 17, 160):
         np.testing.assert_allclose(lik.terms(poses[i]), terms[i], atol=1e-9)
+
+
+def test_each_term_has_its_own_sample_cost(scene, observation, body):
+    # A cost exponent changes its own term only; the square is the paper's (1 - p)^2 exactly.
+    pose = scene.pose
+    default = st.Likelihood(body, scene.cameras)
+    edges_linear = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(edge_cost_exponent=1.0))
+    for lik in (default, edges_linear):
+        lik.set_observation(observation)
+    a, b = default.terms(pose), edges_linear.terms(pose)
+    np.testing.assert_array_equal(a[:, 1:], b[:, 1:])       # silhouettes and both counts unchanged
+    assert np.all(b[:, 0] > a[:, 0])                         # 1 - p > (1 - p)^2 where 0 < p < 1
 
 
 def test_single_precision_outlines_stay_near_double_precision(body):
@@ -158,6 +172,9 @@ def test_bad_input(scene, observation, body):
         lik.set_observation(huge)
     with pytest.raises(ValueError, match="edge_step_px"):
         st.LikelihoodOptions(edge_step_px=0)
+    for name in ("edge_cost_exponent", "silhouette_cost_exponent"):
+        with pytest.raises(ValueError, match=rf"{name} must be in \(0, 16\], got 0"):
+            st.LikelihoodOptions(**{name: 0.0})
     # Out-of-limit poses are evaluated: the search decides what to do with them.
     out = scene.pose.copy()
     out[9] = 1.0
@@ -178,12 +195,15 @@ for c, bg in enumerate(scene.backgrounds):
 obs = fx.extract(scene.images)
 lik = st.Likelihood(body, scene.cameras)
 lik.set_observation(obs)
+# Costs other than the paper's square take the table-gathering passes.
+tables = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(edge_cost_exponent=1.0, silhouette_cost_exponent=0.5))
+tables.set_observation(obs)
 rng = np.random.default_rng(3)
 poses = np.clip(scene.pose + rng.normal(size=(300, 31)) * body.motion_std * 5, body.lower, body.upper)
 digest = lambda *arrays: hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)).hexdigest()
 print(st._core.kernel_level())
 print(digest(*[obs.edge_map(c) for c in range(4)], *[obs.silhouette_map(c) for c in range(4)]))
-print(digest(lik.evaluate(poses)))
+print(digest(lik.evaluate(poses), tables.evaluate(poses)))
 """
 
 

@@ -19,6 +19,9 @@ void bind_likelihood(py::module_& m) {
         .field<bool>("use_edges", [](LikelihoodOptions& o) -> bool& { return o.use_edges; })
         .field<bool>("use_silhouettes", [](LikelihoodOptions& o) -> bool& { return o.use_silhouettes; })
         .field<bool>("self_occlusion", [](LikelihoodOptions& o) -> bool& { return o.self_occlusion; })
+        .field<double>("edge_cost_exponent", [](LikelihoodOptions& o) -> double& { return o.edge_cost_exponent; })
+        .field<double>("silhouette_cost_exponent",
+                       [](LikelihoodOptions& o) -> double& { return o.silhouette_cost_exponent; })
         .field<int>("threads", [](LikelihoodOptions& o) -> int& { return o.threads; });
     b.finish([](const LikelihoodOptions& o) { o.validate(); });
   }

@@ -7,23 +7,13 @@
 #include <string>
 
 #include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/sample_sums.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
-namespace {
 
-// (1 - v / 255)^2 = (255 - v)^2 / 65025: summed as exact integers (any order gives the same sum),
-// divided once per camera.
-struct SquaredMissTable {
-  std::uint32_t value[256];
-  SquaredMissTable() {
-    for (int v = 0; v < 256; ++v) value[v] = static_cast<std::uint32_t>((255 - v) * (255 - v));
-  }
-};
-const SquaredMissTable kMiss;
-constexpr std::uint32_t kMissOutside = 255 * 255;  // p = 0
-constexpr double kMissScale = 255.0 * 255.0;
+namespace {
 
 struct NoSink {
   static constexpr bool kRecords = false;
@@ -60,17 +50,19 @@ constexpr int kMaxImageSide = 32767;  // below 2^15, so positions inside an imag
 struct FixedLine {
   std::int64_t u0, v0, du, dv;
 };
-// (255 - v)^2 at a fixed-point position; outside the image counts as v = 0.
-inline std::uint32_t miss_at(const std::uint8_t* map, int w, int h, std::int64_t U, std::int64_t V) {
+// The cost at a fixed-point position; outside the image counts as v = 0.
+inline std::uint32_t cost_at(const SampleCost& cost, const std::uint8_t* map, int w, int h, std::int64_t U,
+                             std::int64_t V) {
   if (U < 0 || V < 0 || U >= (static_cast<std::int64_t>(w) << 16) || V >= (static_cast<std::int64_t>(h) << 16))
-    return kMissOutside;
-  return kMiss.value[map[(V >> 16) * w + (U >> 16)]];
+    return cost.outside();
+  return cost.value[map[(V >> 16) * w + (U >> 16)]];
 }
-// Sum of (255 - v)^2 over n samples of a line that may leave the image.
-inline std::uint64_t sum_line_checked(const std::uint8_t* map, int w, int h, const FixedLine& f, int n) {
+// Sum of the cost over n samples of a line that may leave the image.
+inline std::uint64_t sum_line_checked(const SampleCost& cost, const std::uint8_t* map, int w, int h,
+                                      const FixedLine& f, int n) {
   std::uint64_t sum = 0;
   std::int64_t U = f.u0, V = f.v0;
-  for (int k = 0; k < n; ++k, U += f.du, V += f.dv) sum += miss_at(map, w, h, U, V);
+  for (int k = 0; k < n; ++k, U += f.du, V += f.dv) sum += cost_at(cost, map, w, h, U, V);
   return sum;
 }
 inline double fixed_u(const FixedLine& f, int k) { return (f.u0 + k * f.du) / kFixedOne - 0.5; }
@@ -127,38 +119,44 @@ struct CameraSums {
   long edge_n = 0, sil_n = 0;
 };
 
-// Eq. 1 and 2 for one camera: w_e and w_s, the mean of (1 - p)^2 over its samples (0 for a term that is
-// off or has none).
+// Eq. 1 and 2 for one camera: w_e and w_s, the mean cost ((1 - p)^2 by default) over its samples (0 for a
+// term that is off or has none).
 struct CameraTerms {
   double edge, silhouette;
 };
 CameraTerms camera_terms(const CameraSums& s, bool use_edges, bool use_silhouettes) {
-  return {use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (kMissScale * s.edge_n) : 0.0,
-          use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (kMissScale * s.sil_n) : 0.0};
+  constexpr double scale = SampleCost::kScale;
+  return {use_edges && s.edge_n ? static_cast<double>(s.edge_sum) / (scale * s.edge_n) : 0.0,
+          use_silhouettes && s.sil_n ? static_cast<double>(s.sil_sum) / (scale * s.sil_n) : 0.0};
 }
+
+// The cost tables of the two terms.
+struct TermCosts {
+  const SampleCost &edge, &silhouette;
+};
 
 // The camera's sums when every sample counts and none is recorded (the search's case): the kernel lists
 // the edge lines inside the image for the vector pass without looking at their samples, grid columns
 // come from the grid kernel a camera at a time; lines that leave the image take the checked per-sample
 // path. The camera's limbs are lanes base to base + kLimbs - 1.
-CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& maps, bool use_edges,
-                       bool use_silhouettes) {
+CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& maps, const TermCosts& costs,
+                       bool use_edges, bool use_silhouettes) {
   const int W = maps.width, H = maps.height;
   CameraSums s;
-  SampleSums edge_batch(maps.edge.data(), W), sil_batch(maps.silhouette.data(), W);
+  SampleSums edge_batch(maps.edge.data(), W, costs.edge), sil_batch(maps.silhouette.data(), W, costs.silhouette);
   static_assert(SampleSums::kCapacity >= outline::kListingRoom, "a fresh batch has room for the listing");
   const outline::CameraListing c = outline::list_camera(L, base, use_edges, edge_batch.free_slots());
   edge_batch.commit(c.edge_lines);
   // Limbs behind the camera or outside the lens model count as outside: two edge samples, one silhouette.
   const int unusable = __builtin_popcount(c.unusable);
-  s.edge_sum = 2 * kMissOutside * unusable, s.edge_n = 2 * unusable + c.edge_samples;
-  s.sil_sum = kMissOutside * unusable, s.sil_n = unusable;
+  s.edge_sum = 2 * std::uint64_t{costs.edge.outside()} * unusable, s.edge_n = 2 * unusable + c.edge_samples;
+  s.sil_sum = std::uint64_t{costs.silhouette.outside()} * unusable, s.sil_n = unusable;
   for (int side = 0; side < 2; ++side)
     for (std::uint32_t m = c.edge_outside[side]; m; m &= m - 1) {  // lines that leave the image
       const int l = base + __builtin_ctz(m);
       const FixedLine f{static_cast<std::int64_t>(L.edge_u0[side][l]), static_cast<std::int64_t>(L.edge_v0[side][l]),
                         static_cast<std::int64_t>(L.edge_du[side][l]), static_cast<std::int64_t>(L.edge_dv[side][l])};
-      s.edge_sum += sum_line_checked(maps.edge.data(), W, H, f, static_cast<int>(L.edge_n[side][l]));
+      s.edge_sum += sum_line_checked(costs.edge, maps.edge.data(), W, H, f, static_cast<int>(L.edge_n[side][l]));
     }
   s.edge_sum += edge_batch.total();
   if (!use_silhouettes) return s;
@@ -177,7 +175,7 @@ CameraSums camera_sums(const outline::Lanes& L, int base, const FeatureMaps& map
       for (int k = 0; k < count; ++k) {
         const FixedLine f{static_cast<std::int64_t>(fixed[0][k]), static_cast<std::int64_t>(fixed[1][k]),
                           static_cast<std::int64_t>(fixed[2][k]), static_cast<std::int64_t>(fixed[3][k])};
-        s.sil_sum += sum_line_checked(maps.silhouette.data(), W, H, f, na);
+        s.sil_sum += sum_line_checked(costs.silhouette, maps.silhouette.data(), W, H, f, na);
       }
     }
   }
@@ -201,6 +199,10 @@ void LikelihoodOptions::validate() const {
     throw std::invalid_argument("silhouette_grid_px must be >= 0.5, got " + std::to_string(silhouette_grid_px));
   if (!use_edges && !use_silhouettes) throw std::invalid_argument("use_edges and use_silhouettes are both off");
   if (threads < 0) throw std::invalid_argument("threads must be >= 0");
+  for (const auto& [name, exponent] : {std::pair{"edge_cost_exponent", edge_cost_exponent},
+                                       std::pair{"silhouette_cost_exponent", silhouette_cost_exponent}})
+    if (!(std::isfinite(exponent) && exponent > 0 && exponent <= 16))
+      throw std::invalid_argument(std::string(name) + " must be in (0, 16], got " + std::to_string(exponent));
 }
 
 double monotonic_distortion_r2(const Camera& camera) {
@@ -219,6 +221,8 @@ double monotonic_distortion_r2(const Camera& camera) {
 Likelihood::Likelihood(const BodyModel& model, const std::vector<Camera>& cameras, const LikelihoodOptions& options)
     : model_(model), cameras_(cameras), options_(options) {
   options.validate();
+  edge_cost_ = SampleCost::power(options.edge_cost_exponent);
+  silhouette_cost_ = SampleCost::power(options.silhouette_cost_exponent);
   if (cameras.empty()) throw std::invalid_argument("likelihood: need at least one camera");
   // Cameras in groups of kCamerasPerCall, one kernel call each; the lanes past a group's last camera stay
   // zero (their limbs count as unusable and are never read).
@@ -307,7 +311,8 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     const FeatureMaps& maps = observation_->cameras[c];
     const int W = maps.width, H = maps.height;
     if (!occlusion && !Sink::kRecords) {
-      const CameraTerms w = camera_terms(camera_sums(L, base, maps, options_.use_edges, options_.use_silhouettes),
+      const CameraTerms w = camera_terms(camera_sums(L, base, maps, {edge_cost_, silhouette_cost_}, options_.use_edges,
+                                                     options_.use_silhouettes),
                                          options_.use_edges, options_.use_silhouettes);
       total += w.edge + w.silhouette;
       continue;
@@ -331,13 +336,14 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     // need each one).
     auto add_line = [&](bool edge, int l, const FixedLine& f, int n, std::uint64_t& sum, long& count) {
       const std::uint8_t* map = edge ? edge_map : sil_map;
+      const SampleCost& cost = edge ? edge_cost_ : silhouette_cost_;
       const double depth_a = L.depth[0][base + l], depth_b = L.depth[1][base + l];
       for (int k = 0; k < n; ++k) {
         const double u = fixed_u(f, k), v = fixed_v(f, k);
         const bool skip = occlusion && hidden(l, u, v, depth_a + (k + 0.5) / n * (depth_b - depth_a));
         if (Sink::kRecords) edge ? sink.edge(c, l, u, v, !skip) : sink.silhouette(c, l, u, v, !skip);
         if (skip) continue;
-        sum += miss_at(map, W, H, f.u0 + k * f.du, f.v0 + k * f.dv);
+        sum += cost_at(cost, map, W, H, f.u0 + k * f.du, f.v0 + k * f.dv);
         ++count;
       }
     };
@@ -359,7 +365,8 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     for (int l = 0; l < kLimbs; ++l) {
       const int j = base + l;
       if (L.ok[j] == 0.0) {  // behind the camera or outside the lens model: counts as outside
-        sums.edge_sum += 2 * kMissOutside, sums.edge_n += 2, sums.sil_sum += kMissOutside, sums.sil_n += 1;
+        sums.edge_sum += 2 * edge_cost_.outside(), sums.edge_n += 2;
+        sums.sil_sum += silhouette_cost_.outside(), sums.sil_n += 1;
         continue;
       }
       if (options_.use_edges)

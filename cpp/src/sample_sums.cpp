@@ -7,45 +7,52 @@
 namespace swarmtrack {
 namespace {
 
-std::uint64_t sum_scalar(const std::uint8_t* map, int width, const std::int32_t* u0, const std::int32_t* v0,
-                         const std::int32_t* du, const std::int32_t* dv, const std::int32_t* n, int count) {
+std::uint64_t sum_scalar(const std::uint8_t* map, int width, const std::uint32_t* cost, const std::int32_t* u0,
+                         const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv, const std::int32_t* n,
+                         int count) {
   std::uint64_t sum = 0;
   for (int i = 0; i < count; ++i) {
     std::int32_t u = u0[i], v = v0[i];
-    for (int k = 0; k < n[i]; ++k, u += du[i], v += dv[i]) {
-      const std::uint32_t d = 255u - map[(v >> 16) * width + (u >> 16)];
-      sum += d * d;
-    }
+    for (int k = 0; k < n[i]; ++k, u += du[i], v += dv[i]) sum += cost[map[(v >> 16) * width + (u >> 16)]];
   }
   return sum;
 }
 
 #if SWARMTRACK_X86_DISPATCH
-// (255 - v)^2 at the pixels of 16.16 positions (u, v) in lanes m, 0 in the others. The pixel index row *
+// The cost at the pixels of 16.16 positions (u, v) in lanes m, 0 in the others. The pixel index row *
 // width + column comes from one 16-bit multiply-add: the row is V's upper half (V >> 16 in place), the
 // column U >> 16 in the lower half, and both, like the width, are below 2^15 (w holds width << 16 | 1).
 // Gathers read the aligned 32-bit word holding each byte, so no load reaches past the map's last aligned
-// word (allocations are at least 4-byte granular), then shift the byte out.
-SWARMTRACK_AVX512 inline __m512i squared_miss(const std::uint8_t* map, __m512i w, __m512i u, __m512i v, __mmask16 m) {
+// word (allocations are at least 4-byte granular), then shift the byte out. The paper's (255 - v)^2 is
+// computed (kTable false); any other cost is gathered from the table.
+template <bool kTable>
+SWARMTRACK_AVX512 inline __m512i sample_cost(const std::uint8_t* map, const std::uint32_t* cost, __m512i w, __m512i u,
+                                             __m512i v, __mmask16 m) {
   const __m512i low = _mm512_set1_epi32(3), byte = _mm512_set1_epi32(0xFF);
   const __m512i i = _mm512_madd_epi16(_mm512_mask_blend_epi16(0xAAAAAAAAu, _mm512_srli_epi32(u, 16), v), w);
   const __m512i word = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, _mm512_andnot_si512(low, i), map, 1);
   const __m512i value = _mm512_and_si512(_mm512_srlv_epi32(word, _mm512_slli_epi32(_mm512_and_si512(i, low), 3)), byte);
-  const __m512i miss = _mm512_maskz_sub_epi32(m, byte, value);
-  return _mm512_madd_epi16(miss, miss);  // miss < 2^15: madd is miss^2
+  if constexpr (kTable) {
+    return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, value, cost, 4);
+  } else {
+    (void)cost;
+    const __m512i miss = _mm512_maskz_sub_epi32(m, byte, value);
+    return _mm512_madd_epi16(miss, miss);  // miss < 2^15: madd is miss^2
+  }
 }
 
 // 16 lanes, each on its own line: per iteration every lane with samples left gathers its next two pixels
 // and steps on; lanes whose line has ended load the next lines of the list (an expanding load). Two
 // samples a lane per iteration halve the refills, whose masks and loads form the loop's longest chain.
-SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, const std::int32_t* u0,
-                                           const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
-                                           const std::int32_t* n, int count) {
+template <bool kTable>
+SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, const std::uint32_t* cost,
+                                           const std::int32_t* u0, const std::int32_t* v0, const std::int32_t* du,
+                                           const std::int32_t* dv, const std::int32_t* n, int count) {
   const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1), two = _mm512_set1_epi32(2);
   const __m512i w = _mm512_set1_epi32(width << 16 | 1);
   __m512i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
-  // Each lane adds at most 2 x 65025 per iteration: spilled to 64 bits every 1024 iterations, the 16 lanes
-  // together stay below 2^32.
+  // Each lane adds at most 2 x 65025 (SampleCost::kMaxValue) per iteration: spilled to 64 bits every 1024
+  // iterations, the 16 lanes together stay below 2^32.
   constexpr int kSpill = 1024;
   std::uint64_t sum = 0;
   int next = 0, iterations = 0;
@@ -65,7 +72,8 @@ SWARMTRACK_AVX512 std::uint64_t sum_avx512(const std::uint8_t* map, int width, c
     if (!active) break;  // the list is done and every lane has finished
     const __mmask16 second = _mm512_mask_cmpgt_epi32_mask(active, left, one);
     const __m512i u1 = _mm512_add_epi32(u, su), v1 = _mm512_add_epi32(v, sv);
-    acc = _mm512_add_epi32(acc, _mm512_add_epi32(squared_miss(map, w, u, v, active), squared_miss(map, w, u1, v1, second)));
+    acc = _mm512_add_epi32(acc, _mm512_add_epi32(sample_cost<kTable>(map, cost, w, u, v, active),
+                                                 sample_cost<kTable>(map, cost, w, u1, v1, second)));
     u = _mm512_add_epi32(u1, su), v = _mm512_add_epi32(v1, sv);
     left = _mm512_sub_epi32(left, two);
     if (++iterations == kSpill) {
@@ -99,13 +107,15 @@ SWARMTRACK_AVX2 inline __m256i expand_avx2(__m256i old, const std::int32_t* p, _
 }
 // The same pass on AVX2's 8 lanes. AVX2 has no expanding load: a plain load of the next 8 entries
 // (up to 7 past the list's end, which flush() zeroes) is permuted into the idle lanes and blended.
-SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const std::int32_t* u0,
-                                       const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
-                                       const std::int32_t* n, int count) {
+template <bool kTable>
+SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const std::uint32_t* cost,
+                                       const std::int32_t* u0, const std::int32_t* v0, const std::int32_t* du,
+                                       const std::int32_t* dv, const std::int32_t* n, int count) {
   const __m256i zero = _mm256_setzero_si256(), w = _mm256_set1_epi32(width << 16 | 1);  // as in sum_avx512
   const __m256i low = _mm256_set1_epi32(3), byte = _mm256_set1_epi32(0xFF);
   __m256i u = zero, v = zero, su = zero, sv = zero, left = zero, acc = zero;
-  // 8 lanes adding at most 65025 each per iteration stay below 2^32 for 4096 iterations.
+  // 8 lanes adding at most 65025 (SampleCost::kMaxValue) each per iteration stay below 2^32 for 4096
+  // iterations.
   constexpr int kSpill = 4096;
   std::uint64_t sum = 0;
   int next = 0, iterations = 0;
@@ -131,8 +141,12 @@ SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const
     const __m256i i = _mm256_madd_epi16(_mm256_blend_epi16(_mm256_srli_epi32(u, 16), v, 0xAA), w);
     const __m256i word = _mm256_mask_i32gather_epi32(zero, reinterpret_cast<const int*>(map), _mm256_andnot_si256(low, i), active, 1);
     const __m256i value = _mm256_and_si256(_mm256_srlv_epi32(word, _mm256_slli_epi32(_mm256_and_si256(i, low), 3)), byte);
-    const __m256i miss = _mm256_and_si256(_mm256_sub_epi32(byte, value), active);  // 255 - v, 0 in idle lanes
-    acc = _mm256_add_epi32(acc, _mm256_madd_epi16(miss, miss));  // miss < 2^15: madd is miss^2
+    if constexpr (kTable) {  // the cost of the value from the table, 0 in idle lanes
+      acc = _mm256_add_epi32(acc, _mm256_mask_i32gather_epi32(zero, reinterpret_cast<const int*>(cost), value, active, 4));
+    } else {
+      const __m256i miss = _mm256_and_si256(_mm256_sub_epi32(byte, value), active);  // 255 - v, 0 in idle lanes
+      acc = _mm256_add_epi32(acc, _mm256_madd_epi16(miss, miss));  // miss < 2^15: madd is miss^2
+    }
     u = _mm256_add_epi32(u, su), v = _mm256_add_epi32(v, sv);
     left = _mm256_add_epi32(left, active);  // active lanes are -1
     if (++iterations == kSpill) {
@@ -146,12 +160,13 @@ SWARMTRACK_AVX2 std::uint64_t sum_avx2(const std::uint8_t* map, int width, const
 
 }  // namespace
 
-SampleSums::SampleSums(const std::uint8_t* map, int width, int max_level) : map_(map), width_(width) {
+SampleSums::SampleSums(const std::uint8_t* map, int width, const SampleCost& cost, int max_level)
+    : map_(map), width_(width), cost_(cost.value.data()) {
   sum_fn_ = sum_scalar;
 #if SWARMTRACK_X86_DISPATCH
   const int level = std::min(max_level, cpu_x86_level());
-  if (level >= 4) sum_fn_ = sum_avx512;
-  else if (level >= 3 && cpu_has_avx2()) sum_fn_ = sum_avx2;
+  if (level >= 4) sum_fn_ = cost.squared_miss ? sum_avx512<false> : sum_avx512<true>;
+  else if (level >= 3 && cpu_has_avx2()) sum_fn_ = cost.squared_miss ? sum_avx2<false> : sum_avx2<true>;
 #else
   (void)max_level;
 #endif
@@ -160,7 +175,7 @@ SampleSums::SampleSums(const std::uint8_t* map, int width, int max_level) : map_
 void SampleSums::flush() {
   if (!count_) return;
   for (std::int32_t* a : {u0_, v0_, du_, dv_, n_}) std::fill(a + count_, a + count_ + 8, 0);
-  sum_ += sum_fn_(map_, width_, u0_, v0_, du_, dv_, n_, count_);
+  sum_ += sum_fn_(map_, width_, cost_, u0_, v0_, du_, dv_, n_, count_);
   count_ = 0;
 }
 

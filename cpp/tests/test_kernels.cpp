@@ -8,6 +8,7 @@
 
 #include "swarmtrack/angle_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/sample_sums.hpp"
 #include "swarmtrack/simd.hpp"
 
@@ -264,9 +265,16 @@ TEST(Kernels, SampleSumsMatchTheDirectSum) {
   std::vector<std::uint8_t> map(W * H);
   for (auto& v : map) v = static_cast<std::uint8_t>(rng());
   std::uniform_real_distribution<double> u(0, 1);
-  for (int trial = 0; trial < 50; ++trial) {
+  // The paper's square (computed in the lanes), a table gathered per sample, and one whose costs are all
+  // near the most a sample may cost (the lanes' 32-bit sums must spill in time).
+  const SampleCost costs[] = {SampleCost::power(2.0), SampleCost::power(0.7), SampleCost::power(1e-3)};
+  EXPECT_TRUE(costs[0].squared_miss);
+  EXPECT_FALSE(costs[1].squared_miss);
+  EXPECT_GT(costs[2].value[254], 64000u);
+  for (int trial = 0; trial < 60; ++trial) {
+    const SampleCost& cost = costs[trial % 3];
     // Every pass this CPU has: AVX-512 (level 4), AVX2 (3), scalar (2).
-    SampleSums avx512(map.data(), W, 4), avx2(map.data(), W, 3), scalar(map.data(), W, 2);
+    SampleSums avx512(map.data(), W, cost, 4), avx2(map.data(), W, cost, 3), scalar(map.data(), W, cost, 2);
     std::uint64_t direct = 0;
     for (int line = 0; line < 300; ++line) {
       // A segment between two points inside the image, stepped in 16.16 fixed point.
@@ -277,8 +285,9 @@ TEST(Kernels, SampleSumsMatchTheDirectSum) {
       const auto dU = static_cast<std::int32_t>(std::floor((u1 - u0) / n * 65536));
       const auto dV = static_cast<std::int32_t>(std::floor((v1 - v0) / n * 65536));
       for (int k = 0; k < n; ++k) {
-        const std::uint32_t d = 255u - map[((V0 + k * dV) >> 16) * W + ((U0 + k * dU) >> 16)];
-        direct += d * d;
+        const std::uint8_t v = map[((V0 + k * dV) >> 16) * W + ((U0 + k * dU) >> 16)];
+        const std::uint32_t d = 255u - v;
+        direct += trial % 3 == 0 ? d * d : cost.value[v];
       }
       for (SampleSums* s : {&avx512, &avx2, &scalar}) s->add_line(U0, V0, dU, dV, n);
     }

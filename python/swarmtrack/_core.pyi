@@ -248,10 +248,16 @@ class LikelihoodOptions:
         the options as a dict (keyword arguments that rebuild them)
         """
     @property
+    def edge_cost_exponent(self) -> float:
+        ...
+    @property
     def edge_step_px(self) -> float:
         ...
     @property
     def self_occlusion(self) -> bool:
+        ...
+    @property
+    def silhouette_cost_exponent(self) -> float:
         ...
     @property
     def silhouette_grid_px(self) -> float:

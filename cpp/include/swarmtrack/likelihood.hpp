@@ -8,7 +8,8 @@
 //   w_e(c) = mean over edge samples of (1 - p_e)^2        (Eq. 1)
 //   w_s(c) = mean over silhouette samples of (1 - p_s)^2  (Eq. 2)
 //   log w  = -sum_c (w_e(c) + w_s(c))                     (Eq. 3)
-// with p = map value / 255 at the nearest pixel. A sample outside the image counts as p = 0 (no edge,
+// with p = map value / 255 at the nearest pixel. (1 - p)^2 is the default per-sample cost of both terms;
+// edge_cost_exponent and silhouette_cost_exponent make it (1 - p)^e per term (sample_cost.hpp). A sample outside the image counts as p = 0 (no edge,
 // background). A limb with a contour end point behind the camera or beyond the range where the lens
 // model is monotonic counts as outside, with one sample per contour line and one silhouette sample.
 // Sample counts per line are capped at twice the image diagonal over the step. Positions along a line
@@ -23,6 +24,7 @@
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
 #include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/sample_cost.hpp"
 
 namespace swarmtrack {
 
@@ -33,6 +35,9 @@ struct LikelihoodOptions {
   bool use_silhouettes = true;
   // Drop samples that fall inside the projection of a nearer, non-adjacent limb.
   bool self_occlusion = false;
+  // A sample costs (1 - p)^exponent (the paper: 2), per term; in (0, 16].
+  double edge_cost_exponent = 2.0;
+  double silhouette_cost_exponent = 2.0;
   int threads = 0;  // 0: all hardware threads
 
   void validate() const;  // throws std::invalid_argument naming the option
@@ -80,6 +85,7 @@ class Likelihood {
   std::vector<Camera> cameras_;
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
+  SampleCost edge_cost_, silhouette_cost_;  // the terms' per-sample costs, built once from the options
   std::vector<outline::Params> outline_;  // per group of 4 cameras, lane by lane: projection, limb shapes, sampling
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared, shared with feature extraction
 };

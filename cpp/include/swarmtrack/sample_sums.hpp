@@ -1,14 +1,18 @@
-// Sums of (255 - v)^2 over many sample points of one uint8 map: the inner loop of the likelihood.
+// Sums of a sample cost (sample_cost.hpp) over many sample points of one uint8 map: the inner loop of the
+// likelihood.
 //
 // Sample lines (16.16 fixed-point start and step and a sample count, lying inside the image) are listed
 // (structure of arrays) and the list is summed in one pass. With AVX-512 each of 16 lanes walks one line,
 // a sample per iteration, and the lanes gather their pixels together; a lane whose line has ended takes
 // the next line of the list (an expanding load), so the gathers stay full however short the lines are
 // (edge lines have ~15 samples, silhouette grid columns ~8) and no index buffer is written and read back.
+// The paper's cost (255 - v)^2 is computed in the lanes; any other cost table is gathered per sample.
 // The sums are exact integers, so every variant and every order gives the same result.
 #pragma once
 
 #include <cstdint>
+
+#include "swarmtrack/sample_cost.hpp"
 
 namespace swarmtrack {
 
@@ -22,8 +26,8 @@ class SampleSums {
   static constexpr int kCapacity = 256;  // lines listed before a pass over the map
 
   // The pass for the CPU's x86-64 level, at most max_level (AVX-512 at 4, AVX2 at 3, else the portable
-  // scalar loop), so tests can compare them.
-  explicit SampleSums(const std::uint8_t* map, int width, int max_level = 4);
+  // scalar loop), so tests can compare them; cost must outlive this object.
+  SampleSums(const std::uint8_t* map, int width, const SampleCost& cost, int max_level = 4);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
 
@@ -41,19 +45,21 @@ class SampleSums {
   LineSlots free_slots() { return {u0_ + count_, v0_ + count_, du_ + count_, dv_ + count_, n_ + count_}; }
   void commit(int k) { count_ += k; }
   void flush();
-  // The sum over every sample added so far.
+  // The sum of the cost over every sample added so far.
   std::uint64_t total() {
     flush();
     return sum_;
   }
 
   // The pass over a list of count lines (each with n >= 1 samples); the best variant for the CPU.
-  using SumFn = std::uint64_t (*)(const std::uint8_t* map, int width, const std::int32_t* u0, const std::int32_t* v0,
-                                  const std::int32_t* du, const std::int32_t* dv, const std::int32_t* n, int count);
+  using SumFn = std::uint64_t (*)(const std::uint8_t* map, int width, const std::uint32_t* cost, const std::int32_t* u0,
+                                  const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
+                                  const std::int32_t* n, int count);
 
  private:
   const std::uint8_t* map_;
   int width_;
+  const std::uint32_t* cost_;
   SumFn sum_fn_;
   int count_ = 0;
   std::uint64_t sum_ = 0;

@@ -11,9 +11,18 @@ import numpy as np
 from swarmtrack.reference import body as ref_body
 from swarmtrack.reference.camera import MIN_DEPTH
 
-# (1 - p)^2 = (255 - v)^2 / 255^2 per map value v: sums stay exact integers, divided once per camera.
-MISS = (255 - np.arange(256)) ** 2
-MISS_OUTSIDE = 255 * 255
+# A sample's cost per map value v in units of 1 / 255^2 (cpp/include/swarmtrack/sample_cost.hpp): integers,
+# so sums are exact, divided once per camera. The paper's (1 - p)^2 is (255 - v)^2.
+COST_SCALE = 255.0 * 255.0
+
+
+def sample_cost(exponent=2.0):
+    """(256,) int64: (1 - v / 255)^exponent in units of 1 / 255^2, rounded; exactly (255 - v)^2 at 2."""
+    miss = 255 - np.arange(256)
+    if exponent == 2.0:
+        return miss * miss
+    return np.rint(COST_SCALE * (miss / 255.0) ** exponent).astype(np.int64)
+
 ADJACENT = ref_body.ADJACENT_LIMBS | {(b, a) for a, b in ref_body.ADJACENT_LIMBS}
 
 
@@ -95,13 +104,13 @@ def _length(d):
     return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
-def _lookup(map_, U, V):
-    """(255 - v)^2 at fixed-point positions (pixel = F >> 16); outside the image counts as v = 0."""
+def _lookup(cost, map_, U, V):
+    """The cost at fixed-point positions (pixel = F >> 16); outside the image counts as v = 0."""
     H, W = map_.shape
     inside = (U >= 0) & (V >= 0) & (U < W << 16) & (V < H << 16)
     ui = np.where(inside, U >> 16, 0)
     vi = np.where(inside, V >> 16, 0)
-    return np.where(inside, MISS[map_[vi, ui]], MISS_OUTSIDE)
+    return np.where(inside, cost[map_[vi, ui]], cost[0])
 
 
 def _inside_quad(quad, u, v):
@@ -135,8 +144,9 @@ def _samples_on_segments(p0, p1, counts):
 
 def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_px=5.0,
                    silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
-                   return_terms=False):
+                   edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, return_terms=False):
     """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 4): w_e, w_s, n_e, n_s."""
+    costs = {"edge": sample_cost(edge_cost_exponent), "sil": sample_cost(silhouette_cost_exponent)}
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     n = len(poses)
     frames = ref_body.limb_frames(poses, body.lengths)
@@ -172,15 +182,15 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
         def accumulate(kind, map_, pose_idx, limb, U, V, u, v, depth):
             skip = hidden(pose_idx, limb, u, v, depth)
             keep = ~skip
-            np.add.at(sums[kind], pose_idx[keep], _lookup(map_, U[keep], V[keep]))
+            np.add.at(sums[kind], pose_idx[keep], _lookup(costs[kind], map_, U[keep], V[keep]))
             np.add.at(counts[kind], pose_idx[keep], 1)
 
         for limb in range(10):
             good = np.flatnonzero(ok[:, limb])
             bad = ~ok[:, limb]
-            sums["edge"][bad] += 2 * MISS_OUTSIDE
+            sums["edge"][bad] += 2 * costs["edge"][0]
             counts["edge"][bad] += 2
-            sums["sil"][bad] += MISS_OUTSIDE
+            sums["sil"][bad] += costs["sil"][0]
             counts["sil"][bad] += 1
             if len(good) == 0:
                 continue
@@ -205,7 +215,7 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                 owner, t, U, V, u, v = _samples_on_segments(bottom, top, na[col_owner])
                 pose = col_owner[owner]
                 accumulate("sil", smap, good[pose], limb, U, V, u, v, dA[pose] + t * (dB[pose] - dA[pose]))
-        scale = 255.0 * 255.0
+        scale = COST_SCALE
         we = (np.where(counts["edge"] > 0, sums["edge"] / (scale * np.maximum(counts["edge"], 1)), 0)
               if use_edges else np.zeros(n))
         ws = (np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0)
