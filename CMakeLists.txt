@@ -29,8 +29,6 @@ target_include_directories(swarmtrack_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cp
 target_link_libraries(swarmtrack_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads)
 # No errno from the maths library: lets sqrt vectorise (nothing reads errno).
 target_compile_options(swarmtrack_core PRIVATE -Wall -Wextra -fno-math-errno)
-# The normal draws' loops vectorise only when selects may become blends, which changes no result.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/normals.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # x86-64-v2 (SSE4.2, every x86-64 CPU since about 2009) gives floor/ceil/round as single instructions;
 # hot loops add AVX2/AVX-512 variants chosen at run time (swarmtrack/simd.hpp); -march=native is an
 # option for a build that stays on its machine. Never FMA contraction, so results are the same on every
@@ -45,9 +43,10 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
-# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles), compiled once
-# per x86-64 level and chosen at run time (kernel_dispatch.cpp); -fno-trapping-math lets the compiler
-# turn their selects into vector blends and changes no result.
+# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles, the normals,
+# the searches' velocities, the features' pixel loops), compiled once per x86-64 level and chosen at run
+# time through one table (kernel_dispatch.cpp); -fno-trapping-math lets the compiler turn their selects
+# into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
 if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

@@ -204,19 +204,27 @@ digest = lambda *arrays: hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes
 print(st._core.kernel_level())
 print(digest(*[obs.edge_map(c) for c in range(4)], *[obs.silhouette_map(c) for c in range(4)]))
 print(digest(lik.evaluate(poses), tables.evaluate(poses)))
+# The searches' per-level kernels (velocities, clamp-and-move) through two frames of each swarm tracker.
+prior = st.datasets.MotionPrior(np.maximum(2 * body.motion_std, 1e-4), body.motion_std)
+found = []
+for tracker in (st.PSOPF(lik, prior, st.PsoOptions(seed=1, budget=200)),
+                st.APSOPF(lik, prior, st.ApsoOptions(seed=1, budget=200))):
+    tracker.initialise(scene.pose)
+    found += [tracker.step(obs).particles for _ in range(2)]
+print(digest(*found))
 """
 
 
 def test_every_cpu_level_gives_the_same_bits():
     """SWARMTRACK_CPU_LEVEL caps the dispatched kernels: the AVX2 and SSE paths (whatever this CPU has
-    above them) give the features and likelihood values of the best path, byte for byte."""
+    above them) give the features, likelihood values and swarm searches of the best path, byte for byte."""
     kernels, digests = [], []
     for level in ("4", "3", "2"):
         env = dict(os.environ, SWARMTRACK_CPU_LEVEL=level)
         out = subprocess.run([sys.executable, "-c", _LEVEL_SCRIPT], env=env, capture_output=True, text=True, check=True)
-        name, features, values = out.stdout.split()
+        name, features, values, searches = out.stdout.split()
         kernels.append(name)
-        digests.append((features, values))
+        digests.append((features, values, searches))
     assert all(d == digests[0] for d in digests), dict(zip(kernels, digests))
     if st._core.kernel_level() == "x86-64-v4":
         assert kernels == ["x86-64-v4", "x86-64-v3", "x86-64-v2"]  # the cap did reach every level

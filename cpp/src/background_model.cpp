@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "features_internal.hpp"
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/background_kernels.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
@@ -138,21 +138,10 @@ BackgroundModel::BackgroundModel(const std::vector<ImageView>& frames, const Fea
   if (C == 1) grey_intervals(pool);
 }
 
-namespace {
-
-// claim[x] = whether a component (mean, inv_var, tau) claims grey value x: the very float expression of
-// classify_float (0 + (d * d) * inv_var <= tau, never contracted), at all 256 values.
-SWARMTRACK_CLONES
-void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim) {
-  for (int x = 0; x < 256; ++x) {
-    const float d = static_cast<float>(x) - mean;
-    float d2 = 0;
-    d2 += d * d * inv_var;
-    claim[x] = d2 <= tau;
-  }
-}
-
-}  // namespace
+// The per-level kernels (cpp/kernels/background_kernels.cpp).
+using background_kernels::claimed_values;
+using background_kernels::classify_float;
+using background_kernels::classify_grey;
 
 void BackgroundModel::grey_intervals(ThreadPool& pool) {
   // For one channel, fl(fl(x - mean)^2 * inv_var) is monotone in |x - mean| (rounding is monotone), so
@@ -201,57 +190,6 @@ void BackgroundModel::grey_intervals(ThreadPool& pool) {
   intervals_ = n;
 }
 
-namespace {
-
-// Foreground unless some interval [lo, hi] of the pixel holds its grey value; iv: [interval][lo, hi][pixel].
-SWARMTRACK_CLONES
-void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out) {
-  constexpr std::size_t kBlock = 4096;  // out stays in L1 across the intervals
-  for (std::size_t b = 0; b < P; b += kBlock) {
-    const std::size_t e = std::min(P, b + kBlock);
-    for (int i = 0; i < n; ++i) {
-      const std::uint8_t* lo = iv + (2 * i) * P;
-      const std::uint8_t* hi = lo + P;
-      if (i == 0)
-        for (std::size_t p = b; p < e; ++p) out[p] = (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
-      else
-        for (std::size_t p = b; p < e; ++p) out[p] &= (x[p] >= lo[p]) & (x[p] <= hi[p]) ? 0 : 255;
-    }
-  }
-}
-
-// The float test, vectorised over blocks of pixels: per pixel and component the same expression in the
-// same order as ever (d2 = ((0 + d0 d0 iv0) + d1 d1 iv1) + ..., never contracted). The first claiming
-// component used to stop the search; an OR over all components gives the same answer.
-SWARMTRACK_CLONES
-void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean, const float* inv_var,
-                    const float* tau, std::uint8_t* out) {
-  constexpr std::size_t kBlock = 256;
-  float x[3][kBlock], d2[kBlock];
-  std::uint8_t bg[kBlock];
-  for (std::size_t b = 0; b < P; b += kBlock) {
-    const std::size_t n = std::min(kBlock, P - b);
-    for (int c = 0; c < C; ++c)
-      for (std::size_t i = 0; i < n; ++i) x[c][i] = data[(b + i) * C + c];
-    for (std::size_t i = 0; i < n; ++i) bg[i] = 0;
-    for (int j = 0; j < K; ++j) {
-      for (std::size_t i = 0; i < n; ++i) d2[i] = 0;
-      for (int c = 0; c < C; ++c) {
-        const float* m = mean + (j * C + c) * P + b;
-        const float* v = inv_var + (j * C + c) * P + b;
-        for (std::size_t i = 0; i < n; ++i) {
-          const float d = x[c][i] - m[i];
-          d2[i] += d * d * v[i];
-        }
-      }
-      const float* t = tau + j * P + b;
-      for (std::size_t i = 0; i < n; ++i) bg[i] |= d2[i] <= t[i];
-    }
-    for (std::size_t i = 0; i < n; ++i) out[b + i] = bg[i] ? 0 : 255;
-  }
-}
-
-}  // namespace
 
 void BackgroundModel::classify(const ImageView& image, std::uint8_t* out) const {
   require(image.width == width_ && image.height == height_ && image.channels == channels_,

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "swarmtrack/image_kernels.hpp"
 #include "swarmtrack/simd.hpp"
 
 namespace swarmtrack {
@@ -16,14 +17,8 @@ namespace {
 
 constexpr std::int32_t kKernelOne = 1 << 14;  // fixed-point unit of the blur kernel
 
-// OpenCV's fixed-point RGB2GRAY: (4899 R + 9617 G + 1868 B + 2^13) >> 14.
-SWARMTRACK_CLONES
-void rgb_to_grey_row(const std::uint8_t* rgb, std::size_t n, std::uint8_t* out) {
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* p = rgb + 3 * i;
-    out[i] = static_cast<std::uint8_t>((4899 * p[0] + 9617 * p[1] + 1868 * p[2] + 8192) >> 14);
-  }
-}
+// OpenCV's fixed-point RGB2GRAY: a per-level kernel (cpp/kernels/image_kernels.cpp).
+using image_kernels::rgb_to_grey_row;
 
 }  // namespace
 
@@ -145,7 +140,6 @@ inline std::uint16_t edge_at(const std::int16_t* s, const std::int16_t* d, int x
 // Binary edges of one row as 16-bit masks (0 or 0xFFFF), so that a blur tap is an AND. Exact integer
 // Sobel (the same numbers as OpenCV's CV_16S 3x3 with BORDER_REFLECT_101): s and d (x at [x + 1]) are the
 // vertical [1 2 1] smoothing and [-1 0 1] difference of the three rows.
-SWARMTRACK_CLONES
 void edge_row(const std::uint8_t* __restrict g0, const std::uint8_t* __restrict g1, const std::uint8_t* __restrict g2,
               int w, std::int32_t limit, const std::uint8_t* __restrict keep, std::int16_t* __restrict s,
               std::int16_t* __restrict d, std::uint16_t* __restrict e) {
@@ -171,7 +165,6 @@ void edge_row(const std::uint8_t* __restrict g0, const std::uint8_t* __restrict 
 }
 
 // h[x] = sum_j k[j] e[x + j] (e padded by r on each side): at most the kernel's sum 2^14, so 16 bits.
-SWARMTRACK_CLONES
 void hblur_row(const std::uint16_t* __restrict e, int w, const std::uint16_t* __restrict k, int ksize,
                std::uint16_t* __restrict h) {
   for (int x = 0; x < w; x += kBlock) {
@@ -194,7 +187,6 @@ inline void add_taps(std::int32_t* __restrict a, const std::uint16_t* __restrict
   for (int i = 0; i < kBlock; ++i) a[i] += kj * (p[i] + q[i]);
 }
 
-SWARMTRACK_CLONES
 void vblur_row(const std::uint16_t* const* rows, const std::int32_t* k, int ksize, int w, std::int32_t kc,
                std::uint8_t* __restrict out) {
   const int r = ksize / 2;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "features_internal.hpp"
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/image_kernels.hpp"
 #include "swarmtrack/thread_pool.hpp"
 
 namespace swarmtrack {
@@ -31,14 +31,7 @@ void FeatureOptions::validate() const {
   require(std::isfinite(foreground_odds) && foreground_odds > 0, "foreground_odds must be > 0");
 }
 
-namespace {
-
-SWARMTRACK_CLONES
-void mask_to_silhouette(const std::uint8_t* mask, std::size_t n, std::uint8_t* out) {
-  for (std::size_t i = 0; i < n; ++i) out[i] = mask[i] ? 255 : 0;
-}
-
-}  // namespace
+using image_kernels::mask_to_silhouette;  // a per-level kernel (cpp/kernels/image_kernels.cpp)
 
 FeatureExtractor::FeatureExtractor(int cameras, const FeatureOptions& options, int threads)
     : options_(options), background_(static_cast<std::size_t>(std::max(cameras, 0))),

@@ -1,41 +1,47 @@
-// Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports.
-#include "swarmtrack/angle_kernels.hpp"
-#include "swarmtrack/outline_kernels.hpp"
+// Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports,
+// at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them.
+#include "swarmtrack/kernel_dispatch.hpp"
+
+#include "swarmtrack/normals.hpp"
 #include "swarmtrack/simd.hpp"
+#include "swarmtrack/types.hpp"
 
 namespace swarmtrack {
-namespace {
 
-struct Variant {
-  void (*outline)(const outline::Params&, const outline::Frames&, outline::Lanes&);
-  void (*columns)(const outline::Lanes&, const outline::Columns&);
-  int (*grid_lines)(const outline::Lanes&, int, outline::GridCursor&, const LineSlots&, int);
-  outline::CameraListing (*list_camera)(const outline::Lanes&, int, bool, const LineSlots&);
-  bool (*cos_sin)(const double*, double*, double*);
-  const char* name;
-};
+static_assert(search_kernels::kDof == kDof, "the search kernels loop over the pose's parameters");
 
-#define SWARMTRACK_VARIANT(isa, name) \
-  Variant { outline::isa::outline, outline::isa::columns, outline::isa::grid_lines, outline::isa::list_camera, angles::isa::cos_sin, name }
+namespace kernels {
 
-Variant choose() {
+#define SWARMTRACK_VARIANT(isa, level, name)                                                                 \
+  Variant {                                                                                                \
+    outline::isa::outline, outline::isa::columns, outline::isa::grid_lines, outline::isa::list_camera,     \
+        angles::isa::cos_sin, search_kernels::isa::clamp_and_move, search_kernels::isa::eq4_velocity,      \
+        search_kernels::isa::constricted_velocity, image_kernels::isa::rgb_to_grey_row,                    \
+        image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
+        background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
+        normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, level, name             \
+  }
+
+Variant for_level(int level) {
 #ifdef SWARMTRACK_KERNELS_PER_LEVEL
-  const int level = cpu_x86_level();
-  if (level >= 4) return SWARMTRACK_VARIANT(isa_v4, "x86-64-v4");
-  if (level >= 3) return SWARMTRACK_VARIANT(isa_v3, "x86-64-v3");
-  return SWARMTRACK_VARIANT(isa_v2, "x86-64-v2");
+  if (level >= 4) return SWARMTRACK_VARIANT(isa_v4, 4, "x86-64-v4");
+  if (level >= 3) return SWARMTRACK_VARIANT(isa_v3, 3, "x86-64-v3");
+  return SWARMTRACK_VARIANT(isa_v2, 2, "x86-64-v2");
 #else
-  return SWARMTRACK_VARIANT(isa_portable, "portable");
+  (void)level;
+  return SWARMTRACK_VARIANT(isa_portable, 0, "portable");
 #endif
 }
 #undef SWARMTRACK_VARIANT
 
 const Variant& chosen() {
-  static const Variant v = choose();
+  static const Variant v = for_level(cpu_x86_level());
   return v;
 }
 
-}  // namespace
+}  // namespace kernels
+
+using kernels::chosen;
 
 namespace outline {
 void outline(const Params& p, const Frames& f, Lanes& lanes) { chosen().outline(p, f, lanes); }
@@ -52,5 +58,46 @@ const char* kernel_level() { return chosen().name; }
 namespace angles {
 bool cos_sin(const double* angle, double* cosine, double* sine) { return chosen().cos_sin(angle, cosine, sine); }
 }  // namespace angles
+
+namespace search_kernels {
+void clamp_and_move(const double* vmax, double* v, double* x) { chosen().clamp_and_move(vmax, v, x); }
+void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,
+                  const double* gbest, double* v) {
+  chosen().eq4_velocity(r, P, beta, x, pbest, gbest, v);
+}
+void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x, const double* pbest,
+                          const double* gbest, double* v) {
+  chosen().constricted_velocity(u, chi, c1, c2, x, pbest, gbest, v);
+}
+}  // namespace search_kernels
+
+namespace image_kernels {
+void rgb_to_grey_row(const std::uint8_t* rgb, std::size_t n, std::uint8_t* out) { chosen().rgb_to_grey_row(rgb, n, out); }
+void mask_to_silhouette(const std::uint8_t* mask, std::size_t n, std::uint8_t* out) {
+  chosen().mask_to_silhouette(mask, n, out);
+}
+}  // namespace image_kernels
+
+namespace background_kernels {
+void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim) {
+  chosen().claimed_values(mean, inv_var, tau, claim);
+}
+void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out) {
+  chosen().classify_grey(x, iv, n, P, out);
+}
+void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean, const float* inv_var,
+                    const float* tau, std::uint8_t* out) {
+  chosen().classify_float(data, C, K, P, mean, inv_var, tau, out);
+}
+}  // namespace background_kernels
+
+void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
+                    std::uint32_t c3, int blocks, double* out) {
+  chosen().philox_normals(k0, k1, c0, c1, c2, c3, blocks, out);
+}
+void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,
+                     std::uint32_t c3, int blocks, double* out) {
+  chosen().philox_uniforms(k0, k1, c0, c1, c2, c3, blocks, out);
+}
 
 }  // namespace swarmtrack

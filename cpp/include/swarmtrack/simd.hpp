@@ -1,9 +1,11 @@
 // Runtime CPU dispatch for the hot loops. One build runs on every x86-64 CPU and uses AVX2 or AVX-512
-// where the CPU has them: SWARMTRACK_CLONES makes GCC compile a function once per listed level and pick
-// one when the library loads (an ifunc); explicit-intrinsics kernels are compiled with SWARMTRACK_AVX512
-// or SWARMTRACK_AVX2 and chosen with cpu_has_avx512() or cpu_has_avx2(). Every variant gives
-// bit-identical results: integer code is exact and floating point is never contracted to FMA
-// (-ffp-contract=off), so the NumPy reference still matches.
+// where the CPU has them, at most at the level SWARMTRACK_CPU_LEVEL allows (cpu_x86_level()). Loops the
+// compiler vectorises live in cpp/kernels/, compiled once per level and chosen through one table
+// (kernel_dispatch.hpp); explicit-intrinsics kernels elsewhere are compiled with SWARMTRACK_AVX512 or
+// SWARMTRACK_AVX2 and chosen with cpu_has_avx512() or cpu_has_avx2(), which the cap limits too. (GCC
+// target clones, which pick their variant from the CPU alone when the library loads, are no longer
+// used: the cap could not reach them.) Every variant gives bit-identical results: integer code is exact
+// and floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still matches.
 #pragma once
 
 #include <algorithm>
@@ -11,16 +13,10 @@
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
 #define SWARMTRACK_X86_DISPATCH 1
-#ifdef __SANITIZE_THREAD__  // ThreadSanitizer crashes in ifunc resolvers that run before it starts
-#define SWARMTRACK_CLONES
-#else
-#define SWARMTRACK_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#endif
 #define SWARMTRACK_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,bmi2")))
 #define SWARMTRACK_AVX2 __attribute__((target("avx2,bmi2")))
 #else
 #define SWARMTRACK_X86_DISPATCH 0
-#define SWARMTRACK_CLONES
 #endif
 
 #if SWARMTRACK_X86_DISPATCH
@@ -34,10 +30,9 @@
 
 namespace swarmtrack {
 
-// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the explicitly dispatched kernels use
-// (the likelihood's, the features' AVX-512 and AVX2 rows, the normals' Philox; 4 or unset: no cap), so
-// a benchmark on an AVX-512 machine can time the AVX2 and SSE paths. Functions compiled as target clones still pick their
-// variant from the CPU alone. Read once, at the first dispatch.
+// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the dispatched kernels use (cpp/kernels,
+// the features' AVX-512 and AVX2 rows, the body model's AVX-512 paths; 4 or unset: no cap),
+// so a benchmark on an AVX-512 machine can time the AVX2 and SSE paths. Read once, at the first dispatch.
 inline int cpu_level_cap() {
 #if SWARMTRACK_X86_DISPATCH
   static const int cap = [] {

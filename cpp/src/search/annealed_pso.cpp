@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/search_kernels.hpp"
 
 namespace swarmtrack {
 
@@ -25,12 +25,8 @@ void AnnealedPSO::prepare_velocity(int n) {
 }
 
 namespace {
-// Eq. 4 over the 31 parameters, compiled per x86-64 level (4 AVX-512 vectors instead of 16 SSE pairs).
-SWARMTRACK_CLONES void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,
-                                    const double* gbest, double* v) {
-  for (int d = 0; d < kDof; ++d)  // no inertia
-    v[d] = r[d] * P[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) + beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);
-}
+// Eq. 4 over the 31 parameters: a per-level kernel (4 AVX-512 vectors instead of 16 SSE pairs).
+using search_kernels::eq4_velocity;
 }  // namespace
 
 void AnnealedPSO::draw_velocity_randoms(int n, int i, double* r) const {

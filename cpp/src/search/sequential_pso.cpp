@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/search_kernels.hpp"
 
 namespace swarmtrack {
 
@@ -26,13 +26,9 @@ void SequentialPSO::draw_velocity_randoms(int n, int i, double* r) const {
 }
 
 namespace {
-// Clerc's constricted velocity over the 31 parameters, compiled per x86-64 level (no contraction: the
-// same bits on each).
-SWARMTRACK_CLONES void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x,
-                                            const double* pbest, const double* gbest, double* __restrict v) {
-  for (int d = 0; d < kDof; ++d) v[d] = chi * (v[d] + c1 * u[d] * (pbest[d] - x[d]));
-  for (int d = 0; d < kDof; ++d) v[d] += chi * c2 * u[kDof + d] * (gbest[d] - x[d]);
-}
+// Clerc's constricted velocity over the 31 parameters: a per-level kernel (no contraction: the same bits
+// on each).
+using search_kernels::constricted_velocity;
 }  // namespace
 
 void SequentialPSO::update_velocity(const double* u, const double* x, const double* pbest, const double* gbest,

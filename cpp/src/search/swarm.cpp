@@ -5,17 +5,12 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/search_kernels.hpp"
 
 namespace swarmtrack {
 namespace {
-// v = clamp(v, -vmax, vmax), x += v, compiled per x86-64 level (every particle, every pass).
-SWARMTRACK_CLONES void clamp_and_move(const double* vmax, double* v, double* x) {
-  for (int d = 0; d < kDof; ++d) {
-    v[d] = std::min(vmax[d], std::max(-vmax[d], v[d]));
-    x[d] += v[d];
-  }
-}
+// v = clamp(v, -vmax, vmax), x += v: a per-level kernel (every particle, every pass).
+using search_kernels::clamp_and_move;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
