@@ -7,11 +7,12 @@
 // precision puts twice the lanes in a vector and divides and takes square roots faster (the log and the
 // radius are divider-bound); the normals' relative error, about 1e-7, is far below anything a search
 // can notice.
+#include "swarmtrack/normal_kernels.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 
-#include "swarmtrack/normal_kernels.hpp"
 #include "swarmtrack/normals.hpp"
 #include "swarmtrack/simd.hpp"  // the intrinsics, without GCC 12's warnings about its own headers
 
@@ -26,7 +27,8 @@ namespace {
 // Philox4x32-10 (as philox4x32_10 in rng.hpp) of all blocks side by side: words x0..x3 of block b.
 void philox_blocks(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, std::uint32_t* x0,
                    std::uint32_t* x1, std::uint32_t* x2, std::uint32_t* x3) {
-  for (int b = 0; b < blocks; ++b) x0[b] = c[0], x1[b] = c[1], x2[b] = c[2], x3[b] = c[3] | static_cast<std::uint32_t>(b);
+  for (int b = 0; b < blocks; ++b)
+    x0[b] = c[0], x1[b] = c[1], x2[b] = c[2], x3[b] = c[3] | static_cast<std::uint32_t>(b);
   for (int round = 0; round < 10; ++round) {
     for (int b = 0; b < blocks; ++b) {
       const std::uint64_t p0 = std::uint64_t{0xD2511F53u} * x0[b], p1 = std::uint64_t{0xCD9E8D57u} * x2[b];
@@ -48,13 +50,13 @@ void philox_blocks(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4],
 // chains of dependent multiplies hardly overlap.
 #define SWARMTRACK_EACH _Pragma("GCC unroll 4") for (int i = 0; i < G; ++i)
 template <int G>
-inline void philox_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int first,
-                                            __m512i (&x)[4][G]) {
+inline void philox_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int first, __m512i (&x)[4][G]) {
   const __m512i m0 = _mm512_set1_epi64(0xD2511F53), m1 = _mm512_set1_epi64(0xCD9E8D57);
   SWARMTRACK_EACH {
     const int g = first + 8 * i;
     x[0][i] = _mm512_set1_epi64(c[0]), x[1][i] = _mm512_set1_epi64(c[1]), x[2][i] = _mm512_set1_epi64(c[2]);
-    x[3][i] = _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
+    x[3][i] =
+        _mm512_or_si512(_mm512_set1_epi64(c[3]), _mm512_setr_epi64(g, g + 1, g + 2, g + 3, g + 4, g + 5, g + 6, g + 7));
   }
   for (int round = 0; round < 10; ++round) {
     const __m512i key0 = _mm512_set1_epi64(k0), key1 = _mm512_set1_epi64(k1);
@@ -70,14 +72,14 @@ inline void philox_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_
 }
 
 // philox_blocks with AVX-512. Writes whole groups of eight blocks.
-void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
-                                            std::uint32_t* x0, std::uint32_t* x1, std::uint32_t* x2,
-                                            std::uint32_t* x3) {
+void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, std::uint32_t* x0,
+                          std::uint32_t* x1, std::uint32_t* x2, std::uint32_t* x3) {
   std::uint32_t* words[4] = {x0, x1, x2, x3};
   for (int g = 0; g < blocks; g += 8) {
     __m512i x[4][1];
     philox_groups<1>(k0, k1, c, g, x);
-    for (int w = 0; w < 4; ++w) _mm256_storeu_si256(reinterpret_cast<__m256i*>(words[w] + g), _mm512_cvtepi64_epi32(x[w][0]));
+    for (int w = 0; w < 4; ++w)
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(words[w] + g), _mm512_cvtepi64_epi32(x[w][0]));
   }
 }
 
@@ -87,8 +89,7 @@ void philox_blocks_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_
 // the groups in lockstep, as in philox_groups. (The compiler's vectorisation of the scalar loops spent
 // most of its time shuffling their arrays.)
 template <int G>
-void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
-                                            double* out) {
+void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, double* out) {
   __m512i x[4][G];
   philox_groups<G>(k0, k1, c, 0, x);
   // Lane j < 8: pair (x0, x1) of block 8 i + j; lane 8 + j: pair (x2, x3). The low halves of two vectors of
@@ -97,10 +98,12 @@ void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_
   __m512 radius[G], cosine[G], sine[G];
   SWARMTRACK_EACH {
     const __m512i rw = _mm512_permutex2var_epi32(x[0][i], low_halves, x[2][i]);
-    const __m512 u = _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(rw, 9)), _mm512_set1_ps(0.5f)), _mm512_set1_ps(0x1p-23f));
+    const __m512 u = _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(rw, 9)), _mm512_set1_ps(0.5f)),
+                                   _mm512_set1_ps(0x1p-23f));
     // log_unit(u)
     const __m512i bits = _mm512_castps_si512(u);
-    __m512 m = _mm512_castsi512_ps(_mm512_or_si512(_mm512_and_si512(bits, _mm512_set1_epi32(0x007FFFFF)), _mm512_set1_epi32(0x3F800000)));
+    __m512 m = _mm512_castsi512_ps(
+        _mm512_or_si512(_mm512_and_si512(bits, _mm512_set1_epi32(0x007FFFFF)), _mm512_set1_epi32(0x3F800000)));
     const __m512 exponent = _mm512_cvtepi32_ps(_mm512_sub_epi32(_mm512_srli_epi32(bits, 23), _mm512_set1_epi32(127)));
     const __mmask16 high = _mm512_cmp_ps_mask(m, _mm512_set1_ps(kSqrt2), _CMP_GT_OQ);
     m = _mm512_mask_mul_ps(m, high, _mm512_set1_ps(0.5f), m);
@@ -108,11 +111,14 @@ void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_
     const __m512 fm = _mm512_sub_ps(m, _mm512_set1_ps(1.0f));
     const __m512 sq = _mm512_div_ps(fm, _mm512_add_ps(_mm512_set1_ps(2.0f), fm));
     const __m512 z = _mm512_mul_ps(sq, sq), w = _mm512_mul_ps(z, z);
-    const __m512 r = _mm512_add_ps(_mm512_mul_ps(z, _mm512_add_ps(_mm512_set1_ps(kLg1), _mm512_mul_ps(w, _mm512_set1_ps(kLg3)))),
-                                   _mm512_mul_ps(w, _mm512_add_ps(_mm512_set1_ps(kLg2), _mm512_mul_ps(w, _mm512_set1_ps(kLg4)))));
+    const __m512 r =
+        _mm512_add_ps(_mm512_mul_ps(z, _mm512_add_ps(_mm512_set1_ps(kLg1), _mm512_mul_ps(w, _mm512_set1_ps(kLg3)))),
+                      _mm512_mul_ps(w, _mm512_add_ps(_mm512_set1_ps(kLg2), _mm512_mul_ps(w, _mm512_set1_ps(kLg4)))));
     const __m512 hfsq = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), fm), fm);
-    const __m512 inner = _mm512_add_ps(_mm512_mul_ps(sq, _mm512_add_ps(hfsq, r)), _mm512_mul_ps(k, _mm512_set1_ps(kLn2Lo)));
-    const __m512 log_u = _mm512_sub_ps(_mm512_mul_ps(k, _mm512_set1_ps(kLn2Hi)), _mm512_sub_ps(_mm512_sub_ps(hfsq, inner), fm));
+    const __m512 inner =
+        _mm512_add_ps(_mm512_mul_ps(sq, _mm512_add_ps(hfsq, r)), _mm512_mul_ps(k, _mm512_set1_ps(kLn2Lo)));
+    const __m512 log_u =
+        _mm512_sub_ps(_mm512_mul_ps(k, _mm512_set1_ps(kLn2Hi)), _mm512_sub_ps(_mm512_sub_ps(hfsq, inner), fm));
     radius[i] = _mm512_sqrt_ps(_mm512_mul_ps(_mm512_set1_ps(-2.0f), log_u));
   }
   SWARMTRACK_EACH {
@@ -120,24 +126,42 @@ void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_
     const __m512 t = _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(tw, 8)), _mm512_set1_ps(0x1p-24f));
     // cos_sin_turn(t)
     constexpr int kFloor = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
-    const __m512 q = _mm512_roundscale_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(4.0f), t), _mm512_set1_ps(0.5f)), kFloor);
+    const __m512 q =
+        _mm512_roundscale_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(4.0f), t), _mm512_set1_ps(0.5f)), kFloor);
     const __m512 x = _mm512_mul_ps(_mm512_sub_ps(t, _mm512_mul_ps(_mm512_set1_ps(0.25f), q)), _mm512_set1_ps(kTwoPi));
     const __m512 x2 = _mm512_mul_ps(x, x);
     const __m512 sin_x = _mm512_add_ps(
-        _mm512_mul_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kS3), x2), _mm512_set1_ps(kS2)), x2), _mm512_set1_ps(kS1)), x2), x), x);
+        _mm512_mul_ps(
+            _mm512_mul_ps(
+                _mm512_add_ps(
+                    _mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kS3), x2), _mm512_set1_ps(kS2)), x2),
+                    _mm512_set1_ps(kS1)),
+                x2),
+            x),
+        x);
     const __m512 cos_x = _mm512_add_ps(
-        _mm512_sub_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kC3), x2), _mm512_set1_ps(kC2)), x2), _mm512_set1_ps(kC1)), x2), x2),
-                      _mm512_mul_ps(_mm512_set1_ps(0.5f), x2)),
+        _mm512_sub_ps(
+            _mm512_mul_ps(
+                _mm512_mul_ps(
+                    _mm512_add_ps(
+                        _mm512_mul_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(kC3), x2), _mm512_set1_ps(kC2)), x2),
+                        _mm512_set1_ps(kC1)),
+                    x2),
+                x2),
+            _mm512_mul_ps(_mm512_set1_ps(0.5f), x2)),
         _mm512_set1_ps(1.0f));
-    const __m512 quadrant = _mm512_sub_ps(q, _mm512_mul_ps(_mm512_set1_ps(4.0f), _mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), q), kFloor)));
+    const __m512 quadrant = _mm512_sub_ps(
+        q, _mm512_mul_ps(_mm512_set1_ps(4.0f), _mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), q), kFloor)));
     const __mmask16 q1 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(1.0f), _CMP_EQ_OQ);
     const __mmask16 q2 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(2.0f), _CMP_EQ_OQ);
     const __mmask16 q3 = _mm512_cmp_ps_mask(quadrant, _mm512_set1_ps(3.0f), _CMP_EQ_OQ);
     const __mmask16 odd = static_cast<__mmask16>(q1 | q3);
-    cosine[i] = _mm512_mul_ps(_mm512_mask_blend_ps(static_cast<__mmask16>(q1 | q2), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
-                              _mm512_mask_blend_ps(odd, cos_x, sin_x));
-    sine[i] = _mm512_mul_ps(_mm512_mask_blend_ps(static_cast<__mmask16>(q2 | q3), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
-                            _mm512_mask_blend_ps(odd, sin_x, cos_x));
+    cosine[i] = _mm512_mul_ps(
+        _mm512_mask_blend_ps(static_cast<__mmask16>(q1 | q2), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
+        _mm512_mask_blend_ps(odd, cos_x, sin_x));
+    sine[i] = _mm512_mul_ps(
+        _mm512_mask_blend_ps(static_cast<__mmask16>(q2 | q3), _mm512_set1_ps(1.0f), _mm512_set1_ps(-1.0f)),
+        _mm512_mask_blend_ps(odd, sin_x, cos_x));
   }
   SWARMTRACK_EACH {
     // Normals 4j .. 4j + 3 of block 8 i + j: C0, S0 (lane j), C1, S1 (lane 8 + j); exact double products.
@@ -152,24 +176,32 @@ void philox_normal_groups(std::uint32_t k0, std::uint32_t k1, const std::uint32_
     // 128-bit lane l of A: block 2l's (C0, S0), of B: block 2l + 1's; of C and D the same for (C1, S1).
     const __m512d A = _mm512_unpacklo_pd(c0, s0), B = _mm512_unpackhi_pd(c0, s0);
     const __m512d C = _mm512_unpacklo_pd(c1, s1), D = _mm512_unpackhi_pd(c1, s1);
-    const __m512d P01 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(1, 0, 1, 0)), Q01 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(1, 0, 1, 0));
-    const __m512d P23 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(3, 2, 3, 2)), Q23 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(3, 2, 3, 2));
-    const __m512d rows[4] = {_mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(2, 0, 2, 0)), _mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(3, 1, 3, 1)),
-                             _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(2, 0, 2, 0)), _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(3, 1, 3, 1))};
+    const __m512d P01 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(1, 0, 1, 0)),
+                  Q01 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m512d P23 = _mm512_shuffle_f64x2(A, C, _MM_SHUFFLE(3, 2, 3, 2)),
+                  Q23 = _mm512_shuffle_f64x2(B, D, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m512d rows[4] = {_mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(2, 0, 2, 0)),
+                             _mm512_shuffle_f64x2(P01, Q01, _MM_SHUFFLE(3, 1, 3, 1)),
+                             _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(2, 0, 2, 0)),
+                             _mm512_shuffle_f64x2(P23, Q23, _MM_SHUFFLE(3, 1, 3, 1))};
     const int left = 4 * std::min(8, blocks - 8 * i);  // normals of this group
     for (int row = 0; row < 4 && 8 * row < left; ++row)
-      _mm512_mask_storeu_pd(out + 32 * i + 8 * row, static_cast<__mmask8>((1u << std::min(8, left - 8 * row)) - 1), rows[row]);
+      _mm512_mask_storeu_pd(out + 32 * i + 8 * row, static_cast<__mmask8>((1u << std::min(8, left - 8 * row)) - 1),
+                            rows[row]);
   }
 }
 #undef SWARMTRACK_EACH
 
-void philox_normals_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks,
-                                             double* out) {
+void philox_normals_avx512(std::uint32_t k0, std::uint32_t k1, const std::uint32_t c[4], int blocks, double* out) {
   static_assert(kMaxNormalBlocks == 32, "four groups of eight blocks at most");
-  if (blocks <= 8) philox_normal_groups<1>(k0, k1, c, blocks, out);
-  else if (blocks <= 16) philox_normal_groups<2>(k0, k1, c, blocks, out);
-  else if (blocks <= 24) philox_normal_groups<3>(k0, k1, c, blocks, out);
-  else philox_normal_groups<4>(k0, k1, c, blocks, out);
+  if (blocks <= 8)
+    philox_normal_groups<1>(k0, k1, c, blocks, out);
+  else if (blocks <= 16)
+    philox_normal_groups<2>(k0, k1, c, blocks, out);
+  else if (blocks <= 24)
+    philox_normal_groups<3>(k0, k1, c, blocks, out);
+  else
+    philox_normal_groups<4>(k0, k1, c, blocks, out);
 }
 #endif
 

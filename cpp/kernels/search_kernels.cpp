@@ -20,7 +20,8 @@ void clamp_and_move(const double* vmax, double* v, double* x) {
 void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,
                   const double* gbest, double* v) {
   for (int d = 0; d < kDof; ++d)  // no inertia
-    v[d] = r[d] * P[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) + beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);
+    v[d] = r[d] * P[d] + beta * std::abs(r[kDof + d]) * (pbest[d] - x[d]) +
+           beta * std::abs(r[2 * kDof + d]) * (gbest[d] - x[d]);
 }
 
 void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x, const double* pbest,

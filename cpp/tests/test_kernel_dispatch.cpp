@@ -1,6 +1,7 @@
 // The one dispatch of the per-level kernels: every dispatched kernel runs at the CPU's level capped by
 // SWARMTRACK_CPU_LEVEL, and every level gives the same bits.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -8,8 +9,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "swarmtrack/kernel_dispatch.hpp"
 #include "swarmtrack/normals.hpp"
@@ -122,21 +121,23 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
   const kernels::Variant l = kernels::for_level(c.level);
   EXPECT_STREQ(c.name, l.name);
   EXPECT_STREQ(outline::kernel_level(), l.name);
-  const void* const chosen_fns[] = {reinterpret_cast<const void*>(c.outline), reinterpret_cast<const void*>(c.columns),
-      reinterpret_cast<const void*>(c.grid_lines), reinterpret_cast<const void*>(c.list_camera),
-      reinterpret_cast<const void*>(c.cos_sin), reinterpret_cast<const void*>(c.clamp_and_move),
-      reinterpret_cast<const void*>(c.eq4_velocity), reinterpret_cast<const void*>(c.constricted_velocity),
+  const void* const chosen_fns[] = {
+      reinterpret_cast<const void*>(c.outline),         reinterpret_cast<const void*>(c.columns),
+      reinterpret_cast<const void*>(c.grid_lines),      reinterpret_cast<const void*>(c.list_camera),
+      reinterpret_cast<const void*>(c.cos_sin),         reinterpret_cast<const void*>(c.clamp_and_move),
+      reinterpret_cast<const void*>(c.eq4_velocity),    reinterpret_cast<const void*>(c.constricted_velocity),
       reinterpret_cast<const void*>(c.rgb_to_grey_row), reinterpret_cast<const void*>(c.mask_to_silhouette),
-      reinterpret_cast<const void*>(c.claimed_values), reinterpret_cast<const void*>(c.classify_grey),
-      reinterpret_cast<const void*>(c.classify_float), reinterpret_cast<const void*>(c.philox_normals),
+      reinterpret_cast<const void*>(c.claimed_values),  reinterpret_cast<const void*>(c.classify_grey),
+      reinterpret_cast<const void*>(c.classify_float),  reinterpret_cast<const void*>(c.philox_normals),
       reinterpret_cast<const void*>(c.philox_uniforms)};
-  const void* const level_fns[] = {reinterpret_cast<const void*>(l.outline), reinterpret_cast<const void*>(l.columns),
-      reinterpret_cast<const void*>(l.grid_lines), reinterpret_cast<const void*>(l.list_camera),
-      reinterpret_cast<const void*>(l.cos_sin), reinterpret_cast<const void*>(l.clamp_and_move),
-      reinterpret_cast<const void*>(l.eq4_velocity), reinterpret_cast<const void*>(l.constricted_velocity),
+  const void* const level_fns[] = {
+      reinterpret_cast<const void*>(l.outline),         reinterpret_cast<const void*>(l.columns),
+      reinterpret_cast<const void*>(l.grid_lines),      reinterpret_cast<const void*>(l.list_camera),
+      reinterpret_cast<const void*>(l.cos_sin),         reinterpret_cast<const void*>(l.clamp_and_move),
+      reinterpret_cast<const void*>(l.eq4_velocity),    reinterpret_cast<const void*>(l.constricted_velocity),
       reinterpret_cast<const void*>(l.rgb_to_grey_row), reinterpret_cast<const void*>(l.mask_to_silhouette),
-      reinterpret_cast<const void*>(l.claimed_values), reinterpret_cast<const void*>(l.classify_grey),
-      reinterpret_cast<const void*>(l.classify_float), reinterpret_cast<const void*>(l.philox_normals),
+      reinterpret_cast<const void*>(l.claimed_values),  reinterpret_cast<const void*>(l.classify_grey),
+      reinterpret_cast<const void*>(l.classify_float),  reinterpret_cast<const void*>(l.philox_normals),
       reinterpret_cast<const void*>(l.philox_uniforms)};
   for (std::size_t i = 0; i < std::size(chosen_fns); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
   // The dispatched entry points give the table's results.

@@ -9,12 +9,12 @@
 
 namespace swarmtrack::background_kernels {
 
-#define SWARMTRACK_BACKGROUND_KERNELS(isa)                                                                    \
-  namespace isa {                                                                                             \
-  void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim);                             \
-  void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out); \
-  void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean,               \
-                      const float* inv_var, const float* tau, std::uint8_t* out);                             \
+#define SWARMTRACK_BACKGROUND_KERNELS(isa)                                                                            \
+  namespace isa {                                                                                                     \
+  void claimed_values(float mean, float inv_var, float tau, std::uint8_t* claim);                                     \
+  void classify_grey(const std::uint8_t* x, const std::uint8_t* iv, int n, std::size_t P, std::uint8_t* out);         \
+  void classify_float(const std::uint8_t* data, int C, int K, std::size_t P, const float* mean, const float* inv_var, \
+                      const float* tau, std::uint8_t* out);                                                           \
   }
 SWARMTRACK_BACKGROUND_KERNELS(isa_v2)
 SWARMTRACK_BACKGROUND_KERNELS(isa_v3)

@@ -8,9 +8,9 @@
 
 namespace swarmtrack::image_kernels {
 
-#define SWARMTRACK_IMAGE_KERNELS(isa)                                                \
-  namespace isa {                                                                    \
-  void rgb_to_grey_row(const std::uint8_t* rgb, std::size_t n, std::uint8_t* out);   \
+#define SWARMTRACK_IMAGE_KERNELS(isa)                                                  \
+  namespace isa {                                                                      \
+  void rgb_to_grey_row(const std::uint8_t* rgb, std::size_t n, std::uint8_t* out);     \
   void mask_to_silhouette(const std::uint8_t* mask, std::size_t n, std::uint8_t* out); \
   }
 SWARMTRACK_IMAGE_KERNELS(isa_v2)

@@ -10,12 +10,12 @@
 
 namespace swarmtrack::normal_kernels {
 
-#define SWARMTRACK_NORMAL_KERNELS(isa)                                                                          \
-  namespace isa {                                                                                               \
+#define SWARMTRACK_NORMAL_KERNELS(isa)                                                                           \
+  namespace isa {                                                                                                \
   void philox_normals(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2,  \
-                      std::uint32_t c3, int blocks, double* out);                                               \
+                      std::uint32_t c3, int blocks, double* out);                                                \
   void philox_uniforms(std::uint32_t k0, std::uint32_t k1, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2, \
-                       std::uint32_t c3, int blocks, double* out);                                              \
+                       std::uint32_t c3, int blocks, double* out);                                               \
   }
 SWARMTRACK_NORMAL_KERNELS(isa_v2)
 SWARMTRACK_NORMAL_KERNELS(isa_v3)
@@ -64,7 +64,9 @@ inline void cos_sin_turn(float t, float& c, float& s) {
 
 // The Box-Muller pair's two uniforms, exact in single precision: the radius's from the top 23 bits,
 // ((x >> 9) + 1/2) / 2^23 in (0, 1); the angle's from the top 24, (x >> 8) / 2^24 in [0, 1).
-inline float radius_uniform(std::uint32_t x) { return (static_cast<float>(static_cast<std::int32_t>(x >> 9)) + 0.5f) * 0x1p-23f; }
+inline float radius_uniform(std::uint32_t x) {
+  return (static_cast<float>(static_cast<std::int32_t>(x >> 9)) + 0.5f) * 0x1p-23f;
+}
 inline float angle_uniform(std::uint32_t x) { return static_cast<float>(static_cast<std::int32_t>(x >> 8)) * 0x1p-24f; }
 
 // (x + 0.5) / 2^32 through a signed conversion, which every x86-64 level vectorises; exact.

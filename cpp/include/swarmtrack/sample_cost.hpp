@@ -19,7 +19,7 @@ struct SampleCost {
   static constexpr double kScale = 255.0 * 255.0;
 
   std::array<std::uint32_t, 256> value{};  // cost of map value v, in units of 1 / kScale
-  bool squared_miss = false;  // value[v] == (255 - v)^2: the vector passes compute it instead of a gather
+  bool squared_miss = false;               // value[v] == (255 - v)^2: the vector passes compute it instead of a gather
 
   // (1 - v / 255)^exponent in units of 1 / 255^2, rounded to the nearest integer; exponent 2 (the
   // paper's) is exactly (255 - v)^2. Throws std::invalid_argument unless 0 < exponent <= 16.

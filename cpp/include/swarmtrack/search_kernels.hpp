@@ -8,13 +8,13 @@ namespace swarmtrack::search_kernels {
 
 constexpr int kDof = 31;  // the pose's parameters (types.hpp's kDof; checked in kernel_dispatch.cpp)
 
-#define SWARMTRACK_SEARCH_KERNELS(isa)                                                                        \
-  namespace isa {                                                                                             \
-  void clamp_and_move(const double* vmax, double* v, double* x);                                              \
-  void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,      \
-                    const double* gbest, double* v);                                                          \
-  void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x,               \
-                            const double* pbest, const double* gbest, double* v);                             \
+#define SWARMTRACK_SEARCH_KERNELS(isa)                                                                               \
+  namespace isa {                                                                                                    \
+  void clamp_and_move(const double* vmax, double* v, double* x);                                                     \
+  void eq4_velocity(const double* r, const double* P, double beta, const double* x, const double* pbest,             \
+                    const double* gbest, double* v);                                                                 \
+  void constricted_velocity(const double* u, double chi, double c1, double c2, const double* x, const double* pbest, \
+                            const double* gbest, double* v);                                                         \
   }
 SWARMTRACK_SEARCH_KERNELS(isa_v2)
 SWARMTRACK_SEARCH_KERNELS(isa_v3)
