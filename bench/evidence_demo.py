@@ -69,6 +69,21 @@ def measure(seq, frames=None, threads=2) -> dict:
                      "loadavg": open("/proc/loadavg").read().split()[:3] if sys.platform == "linux" else None}}
 
 
+def open_with_models(folder, tool):
+    """The sequence in folder, or None after one line on stderr (no models, ai-edge-litert or data set)."""
+    from swarmtrack import datasets, models
+    from swarmtrack.errors import FormatError
+    if models.backend() != "litert" or not models.available():
+        print(f"{tool}: needs the models (swarmtrack fetch-models) and ai-edge-litert "
+              "(pip install 'swarmtrack[models]')", file=sys.stderr)
+        return None
+    try:
+        return datasets.load(folder)
+    except (FormatError, ValueError) as exc:
+        print(f"{tool}: error: {exc}", file=sys.stderr)
+        return None
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("folder", metavar="FOLDER")
@@ -76,16 +91,8 @@ def main(argv=None) -> int:
     p.add_argument("--threads", type=int, default=2, metavar="N", help="network threads (default 2)")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the numbers to FILE")
     args = p.parse_args(argv)
-    from swarmtrack import datasets, models
-    from swarmtrack.errors import FormatError
-    if models.backend() != "litert" or not models.available():
-        print("evidence_demo: needs the models (swarmtrack fetch-models) and ai-edge-litert "
-              "(pip install 'swarmtrack[models]')", file=sys.stderr)
-        return 2
-    try:
-        seq = datasets.load(args.folder)
-    except (FormatError, ValueError) as exc:
-        print(f"evidence_demo: error: {exc}", file=sys.stderr)
+    seq = open_with_models(args.folder, "evidence_demo")
+    if seq is None:
         return 2
     out = measure(seq, args.frames, args.threads)
     print(f"{out['frames']} frames; reprojection median {out['reprojection_px']['median']} px, "

@@ -15,8 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # evidence_demo, beside this file
 
 
 def fit_poses(body, peer, x0):
@@ -88,16 +91,9 @@ def main(argv=None) -> int:
     p.add_argument("--every", type=int, default=5, metavar="K", help="score every K-th frame (default 5)")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the numbers to FILE")
     args = p.parse_args(argv)
-    from swarmtrack import datasets, models
-    from swarmtrack.errors import FormatError
-    if models.backend() != "litert" or not models.available():
-        print("evidence_reference_fit: needs the models (swarmtrack fetch-models) and ai-edge-litert "
-              "(pip install 'swarmtrack[models]')", file=sys.stderr)
-        return 2
-    try:
-        seq = datasets.load(args.folder)
-    except (FormatError, ValueError) as exc:
-        print(f"evidence_reference_fit: error: {exc}", file=sys.stderr)
+    from evidence_demo import open_with_models
+    seq = open_with_models(args.folder, "evidence_reference_fit")
+    if seq is None:
         return 2
     out = reference(seq, args.frames, args.every)
     print(f"{out['frames']} frames, every {out['every']}th scored; limb lengths {out['limb_lengths_mm']}")

@@ -37,6 +37,17 @@ def read_numbers(path, expected=None, what="numbers"):
     return values
 
 
+def read_xml(path, what="XML"):
+    """The root element of an XML file; FormatError naming the file when it is missing or not XML."""
+    import xml.etree.ElementTree as ET
+    try:
+        return ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise FormatError(path, "file not found") from None
+    except ET.ParseError as exc:
+        raise FormatError(path, f"not {what} (not valid XML: {exc})") from None
+
+
 def write_atomically(path, text):
     """Write text (str or bytes) to path through a temporary file in the same folder, so readers never
     see half a file."""

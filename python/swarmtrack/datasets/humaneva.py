@@ -41,6 +41,7 @@ from swarmtrack.datasets.sequence import GroundTruth, Sequence
 from swarmtrack.datasets.video import open_frames
 from swarmtrack.errors import FormatError
 from swarmtrack.evaluation import ENDPOINT_NAMES, body_endpoints, markers_from_endpoints, official_error
+from swarmtrack.textfiles import read_xml
 
 detect = index.detect
 
@@ -260,12 +261,7 @@ def export_results(path, sequence: Sequence, poses, body=None, camera="N/A"):
 def read_results_xml(path):
     """-> dict(attributes, camera, frames (T,), endpoints (T, 20, 3), enabled (T, 20), errors (T,) NaN for N/A)."""
     path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise FormatError(path, "file not found") from None
-    except ET.ParseError as exc:
-        raise FormatError(path, f"not XML: {exc}") from None
+    root = read_xml(path, "a HumanEva result file")
     if root.tag != "SEQUENCE":
         raise FormatError(path, f"root element is <{root.tag}>, expected <SEQUENCE>")
     numbers, ends, enabled, errors = [], [], [], []

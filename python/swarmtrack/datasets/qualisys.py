@@ -32,7 +32,7 @@ import numpy as np
 from swarmtrack.camera import Camera
 from swarmtrack.datasets.named_camera import NamedCamera
 from swarmtrack.errors import FormatError
-from swarmtrack.textfiles import write_atomically
+from swarmtrack.textfiles import read_xml, write_atomically
 
 # OpenCV's camera looks down +z with y down; Qualisys' down -z with y up.
 _FLIP = np.diag([1.0, -1.0, -1.0])
@@ -73,12 +73,7 @@ def _optional(element, key, default):
 def read_qca(path) -> list:
     """The active cameras of a .qca.txt file, as NamedCamera, in the file's order (mm, world z up)."""
     path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise FormatError(path, "file not found") from None
-    except ET.ParseError as exc:
-        raise FormatError(path, f"not a Qualisys calibration (not valid XML: {exc})") from None
+    root = read_xml(path, "a Qualisys calibration")
     elements = root.findall("cameras/camera")
     if root.tag != "calibration" or not elements:
         raise FormatError(path, "not a Qualisys calibration (expected <calibration><cameras><camera ...>)")
