@@ -55,8 +55,10 @@ test-tsan: deps
 	cmake --build build-tsan -j $(JOBS) --target swarmtrack_tests
 	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_tests --gtest_filter='$(TSAN_TESTS)'
 
+# One worker per core (pytest-xdist, in the test extra); a file's tests stay on one worker, so its
+# module fixtures (a compared report, a tracked sequence) are built once.
 pytest: install
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n $(JOBS) --dist loadfile
 
 # ruff with the settings of pyproject.toml (the pre-commit hook runs the same).
 lint: install
