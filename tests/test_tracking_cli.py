@@ -243,6 +243,7 @@ def test_cli_evidence_scores_each_held_out_view(capsys, tmp_path):
     from swarmtrack.evidence import foreground
     from swarmtrack.heldout_view import silhouette_iou
     seq = dataspec.open_dataset(SPEC)
+    fg = foreground(seq)
     out = tmp_path / "e"
     assert main(["track", SPEC, "-a", "apf", "--budget", "300", "--out", str(out), "--no-plots", "--evidence",
                  "--quiet"]) == 0
@@ -251,7 +252,7 @@ def test_cli_evidence_scores_each_held_out_view(capsys, tmp_path):
     assert sorted(views) == ["1", "2", "3", "4"]
     for v, r in views.items():
         c = int(v) - 1
-        truth = silhouette_iou(seq.body, seq.ground_truth.poses, seq.cameras[c], lambda t: foreground(seq)(t)[c])
+        truth = silhouette_iou(seq.body, seq.ground_truth.poses, seq.cameras[c], lambda t: fg(t)[c])
         assert 0.6 * truth.mean() < r["mean_iou"] <= 1 and len(r["per_frame"]) == 6, (v, r["mean_iou"], truth)
         assert c + 1 not in r["tracked_with"] and len(r["tracked_with"]) == 3
     assert "distance" in ev["keypoint_peer"] or "swarmtrack fetch-models" in ev["keypoint_peer"]["skipped"]

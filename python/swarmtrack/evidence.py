@@ -4,6 +4,7 @@ foreground) and, when the learned models are at hand, the distance of our joints
 triangulated over the views. `swarmtrack track --evidence` writes both into result.json."""
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -13,7 +14,12 @@ def foreground(seq):
     """t -> the views' foreground masks: the sequence's own, else the silhouettes the likelihood sees."""
     if seq.masks is not None:
         return seq.masks
-    return lambda t: [np.asarray(seq.observation(t).silhouette_map(c)) >= 128 for c in range(len(seq.cameras))]
+
+    @functools.lru_cache(maxsize=256)       # each held-out view asks for every frame, twice
+    def masks(t):
+        obs = seq.observation(t)
+        return [np.asarray(obs.silhouette_map(c)) >= 128 for c in range(len(seq.cameras))]
+    return masks
 
 
 def keypoint_peer_or_reason(seq, body, poses) -> dict:
