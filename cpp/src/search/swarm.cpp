@@ -97,8 +97,8 @@ class SwarmTracker::Frame {
     return xi;
   }
 
-  // After an iteration's bests, the personal bests the next iteration's crossover reads (each thread
-  // its share; the moves that read them come after the next barrier, and no move writes them).
+  // After an iteration's bests, the personal bests that the next iteration's crossover and ring read
+  // (each thread its share; the moves that read them come after the next barrier, and none writes them).
   void keep_personal_best(int i) {
     if (keeps_last_bests()) last_pbest_.row(i) = pbest.row(i), last_fp_[i] = fp[i];
   }
