@@ -20,6 +20,9 @@ find_package(Threads REQUIRED)
 if(SWARMTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # GCC optimises UBSan's checks in the lane kinematics for 31 s at -O1, 5 s at -O0 (the sanitizers
+  # check the same code either way).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/kinematics.cpp PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 
 # The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
