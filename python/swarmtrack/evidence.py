@@ -28,7 +28,8 @@ def keypoint_peer_or_reason(seq, body, poses) -> dict:
     if models.backend() != "litert" or not models.available():
         return {"skipped": "needs the models (swarmtrack fetch-models) and ai-edge-litert "
                            "(pip install 'swarmtrack[models]')"}
-    return keypoints.keypoint_peer([seq.images(t) for t in range(len(seq))], seq.cameras, body, poses)
+    # Frames read one at a time (a list of every frame would hold the whole recording), no masks kept.
+    return keypoints.keypoint_peer(seq.images, seq.cameras, body, poses, n_frames=len(seq), keep_masks=False)
 
 
 def gather(seq, poses, track_fn, keypoints=True, progress=None) -> dict:
