@@ -3,6 +3,7 @@ on the same exported folders when a binary is given (bench/bodytrack_peer.py say
 
   python bench/accuracy_suite.py [--out suite-out] [--seeds 5] [--frames 100] [--budget 1000]
          [--preset default|paper] [--sequences walk,dm-run] [--trackers pf,apf,psopf,apsopf]
+         [--option TRACKER:KEY=VALUE] [--likelihood KEY=VALUE]
          [--bodytrack BIN] [--bodytrack-particles 200,4000]
 
 Writes OUT/table.md (mean ± std over seeds of each run's mean 15-marker error, mm, and the share of frames
@@ -66,6 +67,8 @@ def main(argv=None) -> int:
     ap.add_argument("--trackers", default=",".join(suite.TRACKERS))
     ap.add_argument("--option", action="append", default=[], metavar="TRACKER:KEY=VALUE",
                     help="a tracker option on top of the preset (repeatable), e.g. apf:layers=8")
+    ap.add_argument("--likelihood", action="append", default=[], metavar="KEY=VALUE",
+                    help="a likelihood option for every tracker (repeatable), e.g. foreground_weight=0.5")
     ap.add_argument("--held-out", type=int, default=0, metavar="K",
                     help="make every sequence again with its seed plus K: frames no setting was chosen on")
     ap.add_argument("--bodytrack", help="path of a PARSEC bodytrack binary (its rows are skipped without one)")
@@ -77,12 +80,20 @@ def main(argv=None) -> int:
     except ValueError as exc:
         print(f"accuracy_suite: --option: {exc}", file=sys.stderr)
         return 2
+    from swarmtrack.cli import UserError
+    from swarmtrack.cli.options import likelihood_options
+    try:
+        likelihood = likelihood_options(args.likelihood)
+    except UserError as exc:
+        print(f"accuracy_suite: {exc}", file=sys.stderr)
+        return 2
     names = args.sequences.split(",") if args.sequences else list(suite.BY_NAME)
     data_names = [f"{n}+{args.held_out}" if args.held_out else n for n in names]
     try:
         result = suite.run_suite(out, sequences=names, trackers=args.trackers.split(","), seeds=args.seeds,
                                  frames=args.frames, budget=args.budget, preset=args.preset, options=options,
-                                 held_out=args.held_out, progress=lambda s: print(s, flush=True))
+                                 held_out=args.held_out, likelihood=likelihood,
+                                 progress=lambda s: print(s, flush=True))
     except (ValueError, TypeError) as exc:  # a bad sequence name, option or cell
         print(f"accuracy_suite: {exc}", file=sys.stderr)
         return 2
@@ -95,8 +106,9 @@ def main(argv=None) -> int:
               "bench/bodytrack_peer.py explains)", file=sys.stderr)
     rows = suite.summarise(result["cells"], extra)
     table = suite.markdown(rows)
-    write_atomically(out / "table.md", f"preset {args.preset}, {args.budget} evaluations per frame, {args.frames} "
-                     f"frames, {args.seeds} seeds, held out {args.held_out}\n\n" + table)
+    given = "".join(f", {k}={v}" for k, v in likelihood.items())
+    write_atomically(out / "table.md", f"preset {args.preset}{given}, {args.budget} evaluations per frame, "
+                     f"{args.frames} frames, {args.seeds} seeds, held out {args.held_out}\n\n" + table)
     write_atomically(out / "table.json", json.dumps(rows, indent=1) + "\n")
     suite.plot(rows, out / "suite.png")
     print(table)

@@ -165,10 +165,10 @@ int main(int argc, char** argv) {
     Likelihood lik(model, scene.cameras, lo);
     lik.set_observation(obs);
     evals[k] = n_lik / median_seconds(repeats, [&] { lik.evaluate(lik_poses, out.data()); });
-    std::vector<double> terms(4 * 4);
+    std::vector<double> terms(Likelihood::kTermColumns * 4);
     lik.terms(scene.pose.data(), terms.data());
     samples = 0;
-    for (int c = 0; c < 4; ++c) samples += terms[4 * c + 2] + terms[4 * c + 3];
+    for (int c = 0; c < 4; ++c) samples += terms[Likelihood::kTermColumns * c + 2] + terms[Likelihood::kTermColumns * c + 3];
   }
   std::printf("  \"features_ms_per_frame\": %.3f,\n  \"features_ms_per_frame_threads_2\": %.3f,\n",
               features_ms[0], features_ms[1]);

@@ -43,7 +43,10 @@ def _perturbed(body, pose, rng, n, scale):
     dict(self_occlusion=True),
     dict(edge_cost_exponent=1.0, silhouette_cost_exponent=0.5),
     dict(edge_cost_exponent=3.0, self_occlusion=True),
-], ids=["default", "dense", "silhouette-only", "edges-only", "self-occlusion", "costs", "costs-self-occlusion"])
+    dict(foreground_weight=0.7),
+    dict(foreground_weight=1.5, foreground_grid_px=5.0, foreground_points=40, self_occlusion=True),
+], ids=["default", "dense", "silhouette-only", "edges-only", "self-occlusion", "costs", "costs-self-occlusion",
+        "foreground", "foreground-dense-self-occlusion"])
 def test_matches_reference(scene, observation, body, options):
     lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options))
     lik.set_observation(observation)
@@ -122,6 +125,26 @@ def test_true_pose_beats_perturbed_poses(scene, observation, body):
     assert np.all(t_moved[:, 0] > t_true[:, 0])
     assert t_moved[:, 1].sum() > t_true[:, 1].sum() + 0.5
     assert -1e-12 <= -truth <= 8  # 4 cameras x (w_e + w_s), each in [0, 1]
+
+
+def test_foreground_term_charges_foreground_the_model_leaves_uncovered(scene, observation, body):
+    plain = st.Likelihood(body, scene.cameras)
+    two_sided = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(foreground_weight=1.0, foreground_grid_px=4.0))
+    for lik in (plain, two_sided):
+        lik.set_observation(observation)
+    truth = two_sided.terms(scene.pose)
+    assert np.all(plain.terms(scene.pose)[:, 4] == 0)      # off by default
+    np.testing.assert_array_equal(truth[:, :4], plain.terms(scene.pose)[:, :4])
+    assert np.all(truth[:, 4] < 0.35)                       # the true pose covers most of the foreground
+    # A body shrunk to a quarter of its size stays inside the silhouettes, which the paper's term does not
+    # charge for; the foreground term does, in every view.
+    small = st.BodyModel(body.limbs * np.array([0.25, 0.25, 1, 1]), body.lengths * 0.25, body.motion_std,
+                         body.lower, body.upper)
+    shrunk = st.Likelihood(small, scene.cameras, st.LikelihoodOptions(foreground_weight=1.0, foreground_grid_px=4.0))
+    shrunk.set_observation(observation)
+    t_small = shrunk.terms(scene.pose)
+    assert np.all(t_small[:, 1] <= truth[:, 1] + 0.05)
+    assert np.all(t_small[:, 4] > truth[:, 4] + 0.3)
 
 
 def test_results_do_not_depend_on_thread_count(scene, observation, body):

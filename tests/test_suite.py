@@ -8,10 +8,9 @@ import pytest
 from swarmtrack import suite
 
 FRAMES = 25
-# Measured (25 frames, default preset): run means over tracker seeds 1-3 APF 17.6-18.8 mm, PSOPF 18.4-21.4
-# (seeds 1-10: 18.1-44.0, median 21.3), APSOPF 18.0-22.0 (seeds 1-10: 18.0-35.4, median 21.7), PF
-# 59.9-65.0 (the paper preset: APF 30.4-36.6, APSOPF 29.7-62.7); the bounds are about twice the medians,
-# so losing the subject fails them.
+# Measured (25 frames, default preset with the foreground term): run means over tracker seeds 1-10 APF
+# 15.9-22.0 mm (median 18.0), PSOPF 17.8-38.3 (20.6), APSOPF 18.6-26.3 (22.3), PF 57.6-65.9 (60.4); the
+# bounds are about twice the medians, so losing the subject fails them.
 BOUNDS_MM = {"apf": 35.0, "psopf": 45.0, "apsopf": 45.0, "pf": 120.0}
 
 

@@ -22,6 +22,9 @@ void bind_likelihood(py::module_& m) {
         .field<double>("edge_cost_exponent", [](LikelihoodOptions& o) -> double& { return o.edge_cost_exponent; })
         .field<double>("silhouette_cost_exponent",
                        [](LikelihoodOptions& o) -> double& { return o.silhouette_cost_exponent; })
+        .field<double>("foreground_weight", [](LikelihoodOptions& o) -> double& { return o.foreground_weight; })
+        .field<double>("foreground_grid_px", [](LikelihoodOptions& o) -> double& { return o.foreground_grid_px; })
+        .field<int>("foreground_points", [](LikelihoodOptions& o) -> int& { return o.foreground_points; })
         .field<int>("threads", [](LikelihoodOptions& o) -> int& { return o.threads; });
     b.finish([](const LikelihoodOptions& o) { o.validate(); });
   }
@@ -46,10 +49,10 @@ void bind_likelihood(py::module_& m) {
       }, py::arg("poses"), "(n, 31) -> (n,) log-likelihoods -sum_c (w_e + w_s)")
       .def("terms", [](const Likelihood& l, const py::handle& pose) {
         const Eigen::VectorXd q = checked_vector(pose, "pose", kDof);
-        py::array_t<double> out({static_cast<py::ssize_t>(l.cameras()), py::ssize_t{4}});
+        py::array_t<double> out({static_cast<py::ssize_t>(l.cameras()), py::ssize_t{Likelihood::kTermColumns}});
         l.terms(q.data(), out.mutable_data());
         return out;
-      }, py::arg("pose"), "(cameras, 4): w_e, w_s, edge sample count, silhouette sample count")
+      }, py::arg("pose"), "(cameras, 5): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term)")
       .def("sample_points", [](const Likelihood& l, const py::handle& pose) {
         const Eigen::VectorXd q = checked_vector(pose, "pose", kDof);
         const SamplePoints s = l.sample_points(q.data());

@@ -19,7 +19,8 @@ namespace kernels {
         search_kernels::isa::constricted_velocity, image_kernels::isa::rgb_to_grey_row,                    \
         image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
         background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
-        normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, level, name             \
+        normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, coverage::isa::covered,  \
+        level, name                                                                                        \
   }
 
 Variant for_level(int level) {
@@ -54,6 +55,12 @@ CameraListing list_camera(const Lanes& lanes, int base, bool edges, const LineSl
 }
 const char* kernel_level() { return chosen().name; }
 }  // namespace outline
+
+namespace coverage {
+int covered(const outline::Lanes& lanes, int base, const Points& points) {
+  return chosen().covered(lanes, base, points);
+}
+}  // namespace coverage
 
 namespace angles {
 bool cos_sin(const double* angle, double* cosine, double* sine) { return chosen().cos_sin(angle, cosine, sine); }

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "swarmtrack/foreground_coverage.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/sample_sums.hpp"
@@ -19,14 +20,14 @@ struct NoSink {
   static constexpr bool kRecords = false;
   void edge(int, int, double, double, bool) {}
   void silhouette(int, int, double, double, bool) {}
-  void camera(int, double, double, double, double) {}
+  void camera(int, double, double, double, double, double) {}
 };
 
 struct RecordingSink {
   static constexpr bool kRecords = true;
   SamplePoints points;
   std::vector<double> terms;
-  explicit RecordingSink(int cameras) : points(), terms(4 * cameras, 0.0) {
+  explicit RecordingSink(int cameras) : points(), terms(Likelihood::kTermColumns * cameras, 0.0) {
     points.edge.resize(cameras), points.silhouette.resize(cameras);
     points.edge_used.resize(cameras), points.silhouette_used.resize(cameras);
   }
@@ -37,8 +38,9 @@ struct RecordingSink {
     points.silhouette[c][l].push_back(u), points.silhouette[c][l].push_back(v);
     points.silhouette_used[c][l].push_back(used);
   }
-  void camera(int c, double we, double ws, double ne, double ns) {
-    terms[4 * c] = we, terms[4 * c + 1] = ws, terms[4 * c + 2] = ne, terms[4 * c + 3] = ns;
+  void camera(int c, double we, double ws, double ne, double ns, double wf) {
+    double* t = &terms[Likelihood::kTermColumns * c];
+    t[0] = we, t[1] = ws, t[2] = ne, t[3] = ns, t[4] = wf;
   }
 };
 
@@ -199,6 +201,12 @@ void LikelihoodOptions::validate() const {
     throw std::invalid_argument("silhouette_grid_px must be >= 0.5, got " + std::to_string(silhouette_grid_px));
   if (!use_edges && !use_silhouettes) throw std::invalid_argument("use_edges and use_silhouettes are both off");
   if (threads < 0) throw std::invalid_argument("threads must be >= 0");
+  if (!(std::isfinite(foreground_weight) && foreground_weight >= 0))
+    throw std::invalid_argument("foreground_weight must be finite and >= 0, got " + std::to_string(foreground_weight));
+  if (!(std::isfinite(foreground_grid_px) && foreground_grid_px >= 1))
+    throw std::invalid_argument("foreground_grid_px must be >= 1, got " + std::to_string(foreground_grid_px));
+  if (foreground_points < 1)
+    throw std::invalid_argument("foreground_points must be >= 1, got " + std::to_string(foreground_points));
   for (const auto& [name, exponent] : {std::pair{"edge_cost_exponent", edge_cost_exponent},
                                        std::pair{"silhouette_cost_exponent", silhouette_cost_exponent}})
     if (!(std::isfinite(exponent) && exponent > 0 && exponent <= 16))
@@ -282,6 +290,10 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
                                   std::to_string(p.width) + "x" + std::to_string(p.height));
   }
   observation_ = std::move(obs);
+  foreground_.clear();
+  if (options_.foreground_weight > 0)
+    for (const FeatureMaps& m : observation_->cameras)
+      foreground_.push_back(foreground_points(m, options_.foreground_grid_px, options_.foreground_points));
   for (int c = 0; c < cameras(); ++c) {
     const FeatureMaps& m = observation_->cameras[c];
     outline::Params& o = outline_[c / outline::kCamerasPerCall];
@@ -296,6 +308,12 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
 
 void Likelihood::require_observation() const {
   if (!observation_) throw std::invalid_argument("likelihood: call set_observation first");
+}
+
+double Likelihood::foreground_term(const outline::Lanes& L, int base, int c) const {
+  if (foreground_.empty() || foreground_[c].n == 0) return 0.0;
+  const ForegroundPoints& p = foreground_[c];
+  return options_.foreground_weight * static_cast<double>(p.n - coverage::covered(L, base, p.view())) / p.n;
 }
 
 template <typename Sink>
@@ -314,7 +332,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
       const CameraTerms w = camera_terms(camera_sums(L, base, maps, {edge_cost_, silhouette_cost_}, options_.use_edges,
                                                      options_.use_silhouettes),
                                          options_.use_edges, options_.use_silhouettes);
-      total += w.edge + w.silhouette;
+      total += w.edge + w.silhouette + foreground_term(L, base, c);
       continue;
     }
 
@@ -383,8 +401,9 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     }
     if (pending) add_columns();
     const CameraTerms w = camera_terms(sums, options_.use_edges, options_.use_silhouettes);
-    sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n));
-    total += w.edge + w.silhouette;
+    const double wf = foreground_term(L, base, c);
+    sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n), wf);
+    total += w.edge + w.silhouette + wf;
   }
   return -total;
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "swarmtrack/angle_kernels.hpp"
+#include "swarmtrack/coverage_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/sample_sums.hpp"
@@ -89,6 +90,62 @@ TEST(Kernels, OutlineVariantsAreBitIdentical) {
 
 // grid_lines gives the columns of columns() as int32 lines, the same on every level, however its room
 // splits the work.
+// The foreground term's count: the same on every level, and the count of a plain loop over points and limbs.
+TEST(Kernels, CoverageCountsAreTheSameOnEveryLevel) {
+  if (cpu_x86_level() < 3) GTEST_SKIP() << "only one kernel variant runs on this CPU";
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> pixel(-50.0f, 700.0f);
+  long covered_total = 0, points_total = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    outline::Params p;
+    outline::Frames F;
+    random_scene(rng, p, F);
+    outline::Lanes L{};
+    outline::isa_v2::outline(p, F, L);
+    const int base = outline::kLimbLanes * (trial % outline::kCamerasPerCall);
+    const int n = 1 + trial % 40;
+    const int groups = (n + coverage::kGroup - 1) / coverage::kGroup;
+    std::vector<float> u(groups * coverage::kGroup), v(u.size()), box;
+    for (int k = 0; k < n; ++k) u[k] = std::floor(pixel(rng)), v[k] = std::floor(pixel(rng));
+    for (std::size_t k = n; k < u.size(); ++k) u[k] = u[n - 1], v[k] = v[n - 1];
+    for (int g = 0; g < groups; ++g) {
+      float b[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
+      for (int k = g * coverage::kGroup; k < (g + 1) * coverage::kGroup; ++k)
+        b[0] = std::min(b[0], u[k]), b[1] = std::max(b[1], u[k]), b[2] = std::min(b[2], v[k]),
+        b[3] = std::max(b[3], v[k]);
+      box.insert(box.end(), b, b + 4);
+    }
+    const coverage::Points points{n, groups, u.data(), v.data(), box.data()};
+    int expected = 0;
+    for (int k = 0; k < n; ++k) {
+      bool in = false;
+      for (int l = base; l < base + outline::kLimbLanes; ++l) {
+        if (L.ok[l] == 0) continue;
+        const float qu[4] = {L.u[0][0][l], L.u[1][0][l], L.u[1][1][l], L.u[0][1][l]};
+        const float qv[4] = {L.v[0][0][l], L.v[1][0][l], L.v[1][1][l], L.v[0][1][l]};
+        bool pos = true, neg = true;
+        for (int i = 0; i < 4; ++i) {
+          const int j = (i + 1) & 3;
+          const float cross = (qu[j] - qu[i]) * (v[k] - qv[i]) - (qv[j] - qv[i]) * (u[k] - qu[i]);
+          pos &= cross > 0, neg &= cross < 0;
+        }
+        const bool in_box = u[k] >= std::min(std::min(qu[0], qu[1]), std::min(qu[2], qu[3])) &&
+                            u[k] <= std::max(std::max(qu[0], qu[1]), std::max(qu[2], qu[3])) &&
+                            v[k] >= std::min(std::min(qv[0], qv[1]), std::min(qv[2], qv[3])) &&
+                            v[k] <= std::max(std::max(qv[0], qv[1]), std::max(qv[2], qv[3]));
+        in |= in_box && (pos || neg);
+      }
+      expected += in;
+    }
+    ASSERT_EQ(expected, coverage::isa_v2::covered(L, base, points)) << "trial " << trial;
+    ASSERT_EQ(expected, coverage::isa_v3::covered(L, base, points)) << "trial " << trial;
+    if (cpu_x86_level() >= 4) ASSERT_EQ(expected, coverage::isa_v4::covered(L, base, points)) << "trial " << trial;
+    covered_total += expected, points_total += n;
+  }
+  EXPECT_GT(covered_total, 0);            // the scenes put points inside outlines
+  EXPECT_LT(covered_total, points_total);  // and outside them
+}
+
 TEST(Kernels, GridLinesMatchColumnsOnEveryLevel) {
   std::mt19937_64 rng(6);
   using GridFn = int (*)(const outline::Lanes&, int, outline::GridCursor&, const LineSlots&, int);

@@ -264,6 +264,15 @@ class LikelihoodOptions:
     def edge_step_px(self) -> float:
         ...
     @property
+    def foreground_grid_px(self) -> float:
+        ...
+    @property
+    def foreground_points(self) -> int:
+        ...
+    @property
+    def foreground_weight(self) -> float:
+        ...
+    @property
     def self_occlusion(self) -> bool:
         ...
     @property
@@ -299,7 +308,7 @@ class Likelihood:
         ...
     def terms(self, pose: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (cameras, 4): w_e, w_s, edge sample count, silhouette sample count
+        (cameras, 5): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term)
         """
     @property
     def cameras(self) -> int:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from swarmtrack.presets import preset_likelihood
+
 
 def _median_seconds(fn, repeats):
     fn()  # warm-up
@@ -69,7 +71,7 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
         disk = brown.load(root, motion_prior=prior)
         observations = [disk.observation(t) for t in range(frames)]
         for name in ("pf", "apf", "psopf", "apsopf"):
-            lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(threads=0))
+            lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(**preset_likelihood(preset), threads=0))
             tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(disk.initial_pose)
             steps = sum(tracker.step(o).seconds for o in observations)
@@ -96,7 +98,9 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                           "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
               "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats, "preset": preset,
-                           "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
+                           "likelihood": repr(st.LikelihoodOptions()),
+                           "tracker_likelihood": repr(st.LikelihoodOptions(**preset_likelihood(preset))),
+                           "features": repr(st.FeatureOptions())}}
 
     say("features")
     features, extractors = {}, {}
@@ -133,7 +137,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         row = {}
         for threads in (1, 2):
             fx = extractors[threads]
-            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
+            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**preset_likelihood(preset), threads=threads))
             tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, outside, iterations = [], [], []

@@ -16,8 +16,11 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   swarm's best);
 - PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
   hurt on the built-in demo walk).
+- the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
+  foreground_weight; docs/design.md), which charges a pose for the foreground its outline leaves uncovered,
+  so the model no longer shrinks into the silhouettes.
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
-step, survival rate 0.5, APSOPF's early stop.
+step, survival rate 0.5, APSOPF's early stop, and the paper's likelihood (Eq. 1-3 only).
 """
 from __future__ import annotations
 
@@ -33,6 +36,19 @@ PRESETS = {
     },
     "paper": {"pf": {}, "apf": {}, "psopf": {}, "apsopf": {}},
 }
+
+
+LIKELIHOOD = {
+    "default": {"foreground_weight": 0.5},
+    "paper": {},
+}
+
+
+def preset_likelihood(preset, given=None) -> dict:
+    """The st.LikelihoodOptions fields a preset sets, with the given ones on top (a copy)."""
+    if preset not in LIKELIHOOD:
+        raise ValueError(f"preset {preset!r}: expected one of {', '.join(LIKELIHOOD)}")
+    return {**LIKELIHOOD[preset], **(given or {})}
 
 
 def preset_options(preset, algorithm) -> dict:

@@ -132,11 +132,12 @@ def cell_stats(errors) -> dict:
     return {"mean_mm": float(np.mean(e)), "over_100mm": float(np.mean(e > LOST_MM)), "lost_run": lost_run(e)}
 
 
-def track_cell(seq, observations, algorithm, seed, budget, options, preset="default") -> dict:
+def track_cell(seq, observations, algorithm, seed, budget, options, preset="default", likelihood=None) -> dict:
     """One tracker run over cached observations: the output pose's 15-marker error per frame (frame 0 out)."""
     import swarmtrack as st
     from swarmtrack.evaluation import marker_error
-    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions())
+    from swarmtrack.presets import preset_likelihood
+    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**preset_likelihood(preset, likelihood)))
     tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=preset, seed=int(seed), budget=int(budget),
                               **options)
     tracker.initialise(np.ascontiguousarray(seq.initial_pose, dtype=float)[None, :])
@@ -150,20 +151,23 @@ def track_cell(seq, observations, algorithm, seed, budget, options, preset="defa
     return {"errors_mm": np.round(errors, 3).tolist(), "tracker_seconds": seconds, **cell_stats(errors)}
 
 
-def cell_config(spec, frames, algorithm, seed, budget, preset, options) -> dict:
-    """What determines a cell's result: the sequence, the run, and the tracker's resolved options."""
-    from swarmtrack.presets import preset_options
+def cell_config(spec, frames, algorithm, seed, budget, preset, options, likelihood=None) -> dict:
+    """What determines a cell's result: the sequence, the run, and the tracker's and the likelihood's
+    resolved options."""
+    from swarmtrack.presets import preset_likelihood, preset_options
     resolved = {**preset_options(preset, algorithm), **options}
     return {"sequence": spec.name, "spec": repr(spec), "frames": int(frames), "algorithm": algorithm, "seed": seed,
             "budget": int(budget), "preset": preset, "options": {k: repr(v) for k, v in sorted(resolved.items())},
+            "likelihood": {k: repr(v) for k, v in sorted(preset_likelihood(preset, likelihood).items())},
             "suite_version": SUITE_VERSION}
 
 
 def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, budget=1000, options=None,
-              preset="default", data_dir=None, progress=print, held_out=0) -> dict:
+              preset="default", data_dir=None, progress=print, held_out=0, likelihood=None) -> dict:
     """Run every (sequence, tracker, seed) cell not yet written; return {"cells": ..., "table": ...}.
 
     preset: the trackers' settings (swarmtrack.presets); options: {tracker: {option: value}} on top;
+    likelihood: st.LikelihoodOptions fields for every tracker, on top of the preset's;
     held_out: when not 0, every sequence is made again with its seed plus held_out (another subject, room,
     motion variation and noise: frames no setting was chosen on), named e.g. "walk+1000"."""
     from swarmtrack.datasets import brown
@@ -181,7 +185,7 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
             opts = dict(options.get(algorithm, {}))
             for seed in range(1, int(seeds) + 1):
                 path = out / "cells" / spec.name / f"{algorithm}-s{seed}.json"
-                config = cell_config(spec, frames, algorithm, seed, budget, preset, opts)
+                config = cell_config(spec, frames, algorithm, seed, budget, preset, opts, likelihood)
                 if path.is_file():
                     cell = json.loads(path.read_text())
                     if cell.get("config") != config:
@@ -193,7 +197,8 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
                     t0 = time.perf_counter()
                     observations = [seq.observation(t) for t in range(len(seq))]
                     progress(f"{spec.name}: {len(seq)} frames read in {time.perf_counter() - t0:.1f} s")
-                cell = {"config": config, **track_cell(seq, observations, algorithm, seed, budget, opts, preset)}
+                cell = {"config": config,
+                        **track_cell(seq, observations, algorithm, seed, budget, opts, preset, likelihood)}
                 write_atomically(path, json.dumps(cell) + "\n")
                 cells[(spec.name, algorithm, seed)] = cell
                 progress(f"{spec.name} {algorithm} seed {seed}: {cell['mean_mm']:.1f} mm, "

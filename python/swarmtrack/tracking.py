@@ -104,14 +104,15 @@ def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_o
     """What determines a run's result (thread count does not: results are identical for any). The options
     are the preset's resolved with the given ones on top, so a preset that changes is never read back from
     an old folder as if it were the same run."""
-    from swarmtrack.presets import preset_options
+    from swarmtrack.presets import preset_likelihood, preset_options
     start, stop = frame_range(seq, frames)
     algorithm = check_algorithm(algorithm)
     resolved = {**preset_options(preset, algorithm), **(options or {})}
+    likelihood = preset_likelihood(preset, likelihood_options)
     return {"dataset": dataset if dataset is not None else seq.name, "sequence": seq.name,
             "n_cameras": len(seq.cameras), "algorithm": algorithm, "seed": int(seed),
             "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(resolved),
-            "likelihood_options": _jsonable(likelihood_options or {}), "result_version": RESULT_VERSION}
+            "likelihood_options": _jsonable(likelihood), "result_version": RESULT_VERSION}
 
 
 def config_differences(old: dict, new: dict) -> list:
@@ -376,7 +377,7 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     if seq.motion_prior is None:
         raise ValueError(f"sequence {seq.name!r}: no motion prior (training data) to track with")
 
-    lik_opts = st.LikelihoodOptions(**{**(likelihood_options or {}), "threads": int(threads)})
+    lik_opts = st.LikelihoodOptions(**config["likelihood_options"], threads=int(threads))
     body = seq.body.with_self_intersection_tolerance(self_intersection_tolerance_mm) \
         if self_intersection_tolerance_mm else seq.body
     if periodic_dofs is not None:

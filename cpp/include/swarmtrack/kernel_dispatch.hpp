@@ -9,6 +9,7 @@
 
 #include "swarmtrack/angle_kernels.hpp"
 #include "swarmtrack/background_kernels.hpp"
+#include "swarmtrack/coverage_kernels.hpp"
 #include "swarmtrack/image_kernels.hpp"
 #include "swarmtrack/normal_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
@@ -36,6 +37,7 @@ struct Variant {
                          double*);
   void (*philox_uniforms)(std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, int,
                           double*);
+  int (*covered)(const outline::Lanes&, int, const coverage::Points&);
   int level;         // 2, 3, 4 (x86-64-v2 .. v4), or 0 for the portable build of other CPUs
   const char* name;  // "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable"
 };

@@ -7,7 +7,7 @@
 // contour end points). Then
 //   w_e(c) = mean over edge samples of (1 - p_e)^2        (Eq. 1)
 //   w_s(c) = mean over silhouette samples of (1 - p_s)^2  (Eq. 2)
-//   log w  = -sum_c (w_e(c) + w_s(c))                     (Eq. 3)
+//   log w  = -sum_c (w_e(c) + w_s(c) [+ w_f(c)])          (Eq. 3 [+ the foreground term, off by default])
 // with p = map value / 255 at the nearest pixel. (1 - p)^2 is the default per-sample cost of both terms;
 // edge_cost_exponent and silhouette_cost_exponent make it (1 - p)^e per term (sample_cost.hpp). A sample outside the image counts as p = 0 (no edge,
 // background). A limb with a contour end point behind the camera or beyond the range where the lens
@@ -23,6 +23,7 @@
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/camera.hpp"
 #include "swarmtrack/features.hpp"
+#include "swarmtrack/foreground_coverage.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_cost.hpp"
 
@@ -38,6 +39,12 @@ struct LikelihoodOptions {
   // A sample costs (1 - p)^exponent (the paper: 2), per term; in (0, 16].
   double edge_cost_exponent = 2.0;
   double silhouette_cost_exponent = 2.0;
+  // The other side of the silhouette (foreground_coverage.hpp): + foreground_weight x the share of the
+  // foreground's grid points (every foreground_grid_px, at most foreground_points) that no limb covers.
+  // 0 turns it off (the paper's one-sided likelihood).
+  double foreground_weight = 0.0;
+  double foreground_grid_px = 16.0;
+  int foreground_points = 16;
   int threads = 0;  // 0: all hardware threads
 
   void validate() const;  // throws std::invalid_argument naming the option
@@ -53,6 +60,7 @@ struct SamplePoints {
 
 class Likelihood {
  public:
+  static constexpr int kTermColumns = 5;  // terms(): w_e, w_s, n_e, n_s, w_f per camera
   Likelihood(const BodyModel& model, const std::vector<Camera>& cameras, const LikelihoodOptions& options);
   ~Likelihood();
 
@@ -72,19 +80,21 @@ class Likelihood {
   double evaluate_posed(const Workspace& ws) const;
   // (n, 31) -> out[n]; parallel over poses, identical results for any thread count.
   void evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const;
-  // Per camera (w_e, w_s) and sample counts (n_e, n_s) of one pose: out is cameras x 4.
+  // Per camera (w_e, w_s), sample counts (n_e, n_s) and w_f (the foreground term) of one pose: cameras x 5.
   void terms(const double* q, double* out) const;
   SamplePoints sample_points(const double* q) const;
 
  private:
   template <typename Sink>
   double evaluate_with(const Workspace& ws, Sink& sink) const;
+  double foreground_term(const outline::Lanes& L, int base, int camera) const;  // w_f of one camera
   void require_observation() const;
 
   BodyModel model_;
   std::vector<Camera> cameras_;
   LikelihoodOptions options_;
   std::shared_ptr<const Observation> observation_;
+  std::vector<ForegroundPoints> foreground_;  // per camera, of the observation (empty when the term is off)
   SampleCost edge_cost_, silhouette_cost_;  // the terms' per-sample costs, built once from the options
   std::vector<outline::Params> outline_;  // per group of 4 cameras, lane by lane: projection, limb shapes, sampling
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared, shared with feature extraction

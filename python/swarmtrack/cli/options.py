@@ -109,6 +109,29 @@ def tracker_options(items, algorithms) -> dict:
     return options
 
 
+def likelihood_options(items) -> dict:
+    """KEY=VALUE strings (or a TOML table) -> options of st.LikelihoodOptions, checked."""
+    import swarmtrack as st
+    options = dict(items) if isinstance(items, dict) else {}
+    if not isinstance(items, dict):
+        for item in items or []:
+            key, sep, value = str(item).partition("=")
+            if not sep or not key.strip():
+                raise UserError(f"--likelihood: expected KEY=VALUE, got {item!r}")
+            options[key.strip().replace("-", "_")] = parse_value(value)
+    if "threads" in options:
+        raise UserError("--likelihood threads: use --threads instead")
+    known = [k for k in sorted(st.LikelihoodOptions().to_dict()) if k != "threads"]
+    bad = [k for k in options if k not in known]
+    if bad:
+        raise UserError(f"--likelihood: {', '.join(bad)}: not a likelihood option (known: {', '.join(known)})")
+    try:
+        st.LikelihoodOptions(**options)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"--likelihood: {exc}") from None
+    return options
+
+
 def parse_frames(value):
     """--frames N (the first N) or START:STOP -> int or (start, stop)."""
     if value is None or isinstance(value, int):

@@ -8,8 +8,8 @@ from swarmtrack.cli import UserError
 from swarmtrack.cli import options as O
 
 DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1000, "frames": None, "option": {},
-            "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0, "periodic_dofs": None,
-            "video": False, "plots": True, "quiet": False, "evidence": False,
+            "likelihood": {}, "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
+            "periodic_dofs": None, "video": False, "plots": True, "quiet": False, "evidence": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
             "scale": None, "shape": None, "initial_pose": None}
 
@@ -46,6 +46,9 @@ def add_parser(sub):
                    help="likelihood threads (default 0: all cores); results do not depend on it")
     p.add_argument("--out", "-o", metavar="RESULT_DIR", help="result folder (required)")
     O.common_arguments(p)
+    p.add_argument("--likelihood", action="append", metavar="KEY=VALUE",
+                   help="a likelihood option (repeatable), e.g. --likelihood foreground_weight=0.5 (the "
+                        "two-sided silhouette term, docs/design.md); see st.LikelihoodOptions() for names")
     p.add_argument("--video", action="store_true", default=None,
                    help="also write overlay.mp4: the tracked model on the (up to 4) views")
     p.add_argument("--evidence", action="store_true", default=None,
@@ -104,6 +107,7 @@ def run(args):
     threads = O.whole_number("threads", s["threads"], minimum=0)
     frames = O.parse_frames(s["frames"])
     tracker_options = O.tracker_options(s["option"], [algorithm])
+    likelihood_options = O.likelihood_options(s["likelihood"]) or None
     load_options = O.load_options(s)
     O.check_dataset(args.dataset, load_options)
     quiet = bool(s["quiet"])
@@ -129,12 +133,14 @@ def run(args):
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
                             self_intersection_tolerance_mm=tolerance, fix_initial=bool(s["fix_initial"]),
-                            periodic_dofs=periodic, extra=extra, **tracker_options)
+                            periodic_dofs=periodic, extra=extra, likelihood_options=likelihood_options,
+                            **tracker_options)
     if s["evidence"]:
         result = _add_evidence(seq, result, s["out"], frames, quiet,
                                dict(algorithm=algorithm, seed=int(s["seed"]), threads=threads, budget=budget,
                                     preset=s["preset"], self_intersection_tolerance_mm=tolerance,
-                                    fix_initial=bool(s["fix_initial"]), periodic_dofs=periodic, **tracker_options))
+                                    fix_initial=bool(s["fix_initial"]), periodic_dofs=periodic,
+                                    likelihood_options=likelihood_options, **tracker_options))
     fix = result.get("initial_fix")
     if fix and not quiet:
         clamped = (f"clamped DOF {', '.join(map(str, fix['dofs_clamped']))} to the limits, "

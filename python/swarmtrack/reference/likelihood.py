@@ -142,17 +142,54 @@ def _samples_on_segments(p0, p1, counts):
     return owner, (k + 0.5) / n, F[:, 0], F[:, 1], uv[:, 0], uv[:, 1]
 
 
+def foreground_grid_points(silhouette_map, grid_px=16.0, max_points=16):
+    """(u, v) of the map's pixels >= 128 on a grid every grid_px, at most max_points of them
+    (cpp/include/swarmtrack/foreground_coverage.hpp)."""
+    H, W = silhouette_map.shape
+    xs = [x for x in (int(np.floor((i + 0.5) * grid_px)) for i in range(W + 1)) if x < W]
+    ys = [y for y in (int(np.floor((j + 0.5) * grid_px)) for j in range(H + 1)) if y < H]
+    gy, gx = np.meshgrid(ys, xs, indexing="ij")
+    on = silhouette_map[gy, gx] >= 128
+    u, v = gx[on].astype(float), gy[on].astype(float)
+    if len(u) > max_points:
+        keep = np.arange(max_points) * len(u) // max_points
+        u, v = u[keep], v[keep]
+    return u, v
+
+
+def _uncovered_share(quads, ok, u, v):
+    """(n,): the share of points (u, v) inside no usable limb outline; quads (n, 10, 4, 2) float32 in loop
+    order. The core's coverage kernel, operation for operation in float32."""
+    n = len(quads)
+    if len(u) == 0:
+        return np.zeros(n)
+    u, v = u.astype(np.float32), v.astype(np.float32)
+    covered = np.zeros((n, len(u)), dtype=bool)
+    for limb in range(quads.shape[1]):
+        q = quads[:, limb]                                   # (n, 4, 2)
+        lo, hi = q.min(axis=1), q.max(axis=1)                # (n, 2)
+        box = (u >= lo[:, :1]) & (u <= hi[:, :1]) & (v >= lo[:, 1:]) & (v <= hi[:, 1:])
+        positive = negative = box
+        for i in range(4):
+            p, d = q[:, i, :, None], q[:, (i + 1) % 4, :, None] - q[:, i, :, None]
+            cross = d[:, 0] * (v - p[:, 1]) - d[:, 1] * (u - p[:, 0])
+            positive, negative = positive & (cross > 0), negative & (cross < 0)
+        covered |= ok[:, limb, None] & (positive | negative)
+    return 1.0 - covered.mean(axis=1)
+
+
 def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_px=5.0,
                    silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
-                   edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, return_terms=False):
-    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 4): w_e, w_s, n_e, n_s."""
+                   edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, foreground_weight=0.0,
+                   foreground_grid_px=16.0, foreground_points=16, return_terms=False):
+    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 5): w_e, w_s, n_e, n_s, w_f."""
     costs = {"edge": sample_cost(edge_cost_exponent), "sil": sample_cost(silhouette_cost_exponent)}
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     n = len(poses)
     frames = ref_body.limb_frames(poses, body.lengths)
     limbs = np.asarray(body.limbs)
     cone = ref_body.limb_lengths(body.lengths)
-    terms = np.zeros((n, len(cameras), 4))
+    terms = np.zeros((n, len(cameras), 5))
     for c, camera in enumerate(cameras):
         cam = CameraModel(camera)
         emap, smap = np.asarray(edge_maps[c]), np.asarray(silhouette_maps[c])
@@ -220,6 +257,10 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
               if use_edges else np.zeros(n))
         ws = (np.where(counts["sil"] > 0, sums["sil"] / (scale * np.maximum(counts["sil"], 1)), 0)
               if use_silhouettes else np.zeros(n))
-        terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"]], axis=1)
-    loglik = -(terms[:, :, 0] + terms[:, :, 1]).sum(axis=1)
+        wf = np.zeros(n)
+        if foreground_weight > 0:
+            points = foreground_grid_points(smap, foreground_grid_px, foreground_points)
+            wf = foreground_weight * _uncovered_share(np.stack([a0, b0, b1, a1], axis=2), ok, *points)
+        terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"], wf], axis=1)
+    loglik = -(terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 4]).sum(axis=1)
     return (loglik, terms) if return_terms else loglik
