@@ -65,6 +65,16 @@ def test_project_loads_from_nothing(tmp_path, synthetic):
     assert seq.body.is_valid(seq.initial_pose)
 
 
+def test_a_later_start_searches_its_own_first_pose(tmp_path, synthetic):
+    from swarmtrack.tracking import track_sequence
+    seq = st.datasets.load(_write_project(tmp_path / "proj", synthetic), scale=1.0, refine=False)
+    result = track_sequence(seq, "apf", frames=(6, 9), budget=200, progress=False, plots=False, exports=False)
+    assert result["frames_without_truth"] == [6, 7, 8]
+    pelvis = seq.body.joint_centres(np.asarray(result["frames"][0]["mean_pose"]))[0]
+    true_pelvis = synthetic.body.joint_centres(_truth(synthetic, 6))[0]
+    assert np.linalg.norm(pelvis[:2] - true_pelvis[:2]) < 200, (pelvis, true_pelvis)
+
+
 def test_working_scale_and_a_cropped_video(tmp_path, synthetic):
     root = _write_project(tmp_path / "proj", synthetic, sizes={1: (W - 8, H)})
     seq = st.datasets.load(root, scale=0.5, refine=False)
@@ -125,3 +135,17 @@ def test_cli_refuses_video_options_for_other_layouts(tmp_path, capsys):
     assert main(["track", str(brown), "-a", "pf", "--shape", str(brown / "BodyShapeParameters.txt"),
                  "--out", str(tmp_path / "r")]) == 2
     assert "--shape: a video-project option, but" in capsys.readouterr().err
+
+
+def test_person_masks_are_added_to_the_subject_masks():
+    class Subject:
+        def __call__(self, t):
+            return [np.array([[0, 255], [0, 0]], np.uint8)]
+
+        def position(self, t):
+            return np.array([1.0, 2.0, 3.0])
+
+    person = lambda t: [np.array([[0, 0], [255, 0]], np.uint8)]  # noqa: E731
+    both = pose2sim.WithPersonMasks(Subject(), person)
+    np.testing.assert_array_equal(both(0)[0], [[0, 255], [255, 0]])
+    np.testing.assert_array_equal(both.position(0), [1, 2, 3])   # the rest is the subject masks'

@@ -72,12 +72,15 @@ def frame_range(seq, frames):
 
 
 def initial_pose(seq, start):
-    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame."""
+    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame,
+    else one the sequence finds in that frame (a video project's global search)."""
     if start == 0 and seq.initial_pose is not None:
         return np.asarray(seq.initial_pose, dtype=float)
     gt = seq.ground_truth
     if gt is not None and gt.poses is not None:
         return np.asarray(gt.poses[start], dtype=float)
+    if seq.find_pose is not None:
+        return np.asarray(seq.find_pose(start), dtype=float)
     raise ValueError(f"sequence {seq.name!r}: no initial pose for frame {start} (need InitialPose.txt or "
                      "ground-truth poses)")
 

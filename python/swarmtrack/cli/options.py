@@ -13,7 +13,7 @@ from pathlib import Path
 from swarmtrack.cli import UserError
 
 HUMANEVA_KEYS = ("subject", "action", "trial", "partition", "cameras")
-VIDEO_KEYS = ("scale", "shape", "initial_pose")
+VIDEO_KEYS = ("scale", "shape", "initial_pose", "person_masks")
 
 
 def load_toml(path, command, allowed) -> dict:
@@ -178,6 +178,9 @@ def add_dataset_options(p):
                         "the subject's visual hull)")
     v.add_argument("--initial-pose", metavar="FILE",
                    help="InitialPose.txt for the first frame (default: a global search from the silhouettes)")
+    v.add_argument("--person-masks", action="store_true", default=None,
+                   help="add BlazePose's person masks to the foreground: they see a limb that never moves (needs "
+                        "`swarmtrack fetch-models`; docs/real-video.md says what they change)")
 
 
 def load_options(settings) -> dict:

@@ -11,7 +11,7 @@ DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1
             "likelihood": {}, "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
             "periodic_dofs": None, "video": False, "plots": True, "quiet": False, "evidence": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
-            "scale": None, "shape": None, "initial_pose": None}
+            "scale": None, "shape": None, "initial_pose": None, "person_masks": None}
 
 EPILOG = """\
 DATASET is a folder in any supported layout (a `swarmtrack synth` sequence, Brown/PARSEC, a HumanEva root

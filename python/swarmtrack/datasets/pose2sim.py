@@ -118,16 +118,16 @@ def _read_option_file(path, what, reader):
         raise FormatError(path, f"cannot read the {what}: {exc}") from None
 
 
-def _search_pose(root, body, cameras, store, masks, seed, start, headings=12):
-    """[(log-likelihood, pose)] of the first frame's global search, best first."""
+def _search_pose(root, body, cameras, store, masks, seed, start, headings=12, t=0):
+    """[(log-likelihood, pose)] of frame t's global search, best first."""
     import swarmtrack as st
     from swarmtrack import subject_init
-    position = masks.position(0)
+    position = masks.position(t)
     if not np.all(np.isfinite(position)):
-        raise ValueError(f"{root}: no subject found in frame 0's silhouettes; give the start pose with "
-                         "--initial-pose FILE")
+        raise ValueError(f"{root}: no subject found in frame {t}'s silhouettes; give the start pose with "
+                         "--initial-pose FILE (for frame 0)")
     lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
-    lik.set_observation(_extractor(cameras).extract(store(0), masks(0)))
+    lik.set_observation(_extractor(cameras).extract(store(t), masks(t)))
     candidates, details = subject_init.search_initial_pose(lik, body, position[:2], seed=seed, headings=headings)
     start.setdefault("search", []).append(details)
     return candidates
@@ -154,13 +154,30 @@ def _first_pass(body, cameras, store, masks, pose, n_frames, seed):
     return poses, float(np.mean(scores))
 
 
+class WithPersonMasks:
+    """The subject's masks with the landmark network's person masks added (their union). The network sees
+    the subject's limbs that never move, such as a standing leg, which a temporal background takes for
+    background; its masks never hold a bystander (swarmtrack.segmentation). Everything else (position,
+    top, refine) is the subject masks'."""
+
+    def __init__(self, subject, person):
+        self.subject, self.person = subject, person
+
+    def __call__(self, t):
+        return [np.maximum(a, b) for a, b in zip(self.subject(t), self.person(t))]
+
+    def __getattr__(self, name):
+        return getattr(self.subject, name)
+
+
 def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, refine=True, seed=0, cache_mb=512,
-         name=None) -> Sequence:
+         name=None, person_masks=False) -> Sequence:
     """Open a Pose2Sim project folder (see the module's notes). scale: working-resolution factor (None: match
     the Brown data's pixel count); shape: a BodyShapeParameters.txt; initial_pose: an InitialPose.txt (its
     first pose starts the tracker); background_frames: frames sampled for the background model; refine: learn
     the background again around a first track's model; seed: of the first pose's search and the first track;
-    cache_mb: memory for decoded frames."""
+    cache_mb: memory for decoded frames; person_masks: add the landmark network's person masks to the
+    foreground (WithPersonMasks; needs `swarmtrack fetch-models`, best with ai-edge-litert)."""
     timings = {}
     t0 = time.perf_counter()
     root = Path(path)
@@ -193,6 +210,13 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
     masks = SubjectMasks(cameras, store, n_frames, background_frames=background_frames)
     timings["foreground_setup_s"] = time.perf_counter() - t0
     timings.update({f"foreground_{k}": v for k, v in masks.timings.items()})
+    if person_masks:
+        from swarmtrack.keypoints import detect_keypoints
+        from swarmtrack.segmentation import PersonMasks
+        t0 = time.perf_counter()
+        keypoints = detect_keypoints(store, cameras, n_frames=n_frames, keep_masks=True)
+        masks = WithPersonMasks(masks, PersonMasks.from_keypoints(keypoints, cameras))
+        timings["person_masks_s"] = time.perf_counter() - t0
 
     from swarmtrack import subject_init
     t0 = time.perf_counter()
@@ -233,13 +257,18 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         timings["init_s"] += time.perf_counter() - t0
     start["initial_pose"] = "given: " + str(initial_pose) if given is not None else "global search"
 
+    def find_pose(t):  # a later start (--frames START:STOP): the same global search on frame t
+        return _search_pose(root, body, cameras, store, masks, seed, {}, t=int(t))[0][1]
+
     return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=store,
                     masks=masks, motion_prior=MotionPrior.from_std(body.motion_std), initial_pose=pose,
+                    find_pose=find_pose,
                     fps=sources[0].fps or 60.0,
                     metadata={"layout": "pose2sim", "path": str(root), "calibration": str(calib_path),
                               "camera_names": [nc.name for nc, _ in pairs],
                               "videos": [str(s.path) for s in sources], "video_sizes": sizes,
                               "working_sizes": work_sizes, "scale": scale, "timings": timings,
+                              "person_masks": bool(person_masks),
                               "start": start, "overlay_scale": 1.0},
                     feature_options=dict(FEATURE_OPTIONS))
 

@@ -70,6 +70,7 @@ class Sequence:
     metadata: dict = field(default_factory=dict)
     read_into: Optional[Callable[[int, list, Optional[list]], None]] = None
     feature_options: Optional[dict] = None       # FeatureOptions fields this source needs (default: the defaults)
+    find_pose: Optional[Callable[[int], np.ndarray]] = None  # a start pose for frame t found in the frames
 
     def __post_init__(self):
         if not self.cameras:
