@@ -8,33 +8,22 @@
 namespace swarmtrack {
 
 namespace {
-std::vector<int> cell_edges(int size, double step) {  // floor(i step) up to the cell past the image's end
-  std::vector<int> at{0};
-  for (int i = 1; at.back() < size; ++i) at.push_back(std::min(size, static_cast<int>(std::floor(i * step))));
-  return at;
+std::vector<int> grid(int size, double step) {  // (i + 1/2) step, rounded down, inside [0, size)
+  std::vector<int> at;
+  for (int i = 0;; ++i) {
+    const int x = static_cast<int>(std::floor((i + 0.5) * step));
+    if (x >= size) return at;
+    at.push_back(x);
+  }
 }
 }  // namespace
 
 ForegroundPoints foreground_points(const FeatureMaps& maps, double grid_px, int max_points) {
-  // Grid cells at least half foreground (pixels >= 128), each standing at its centre pixel: isolated noise
-  // pixels and thin holes do not change which cells count.
-  const std::vector<int> xs = cell_edges(maps.width, grid_px), ys = cell_edges(maps.height, grid_px);
-  const int nx = static_cast<int>(xs.size()) - 1, ny = static_cast<int>(ys.size()) - 1;
-  std::vector<int> count(static_cast<std::size_t>(nx) * ny, 0);
-  for (int j = 0; j < ny; ++j)
-    for (int y = ys[j]; y < ys[j + 1]; ++y) {
-      const std::uint8_t* row = maps.silhouette.data() + static_cast<std::size_t>(y) * maps.width;
-      for (int i = 0; i < nx; ++i)
-        for (int x = xs[i]; x < xs[i + 1]; ++x) count[static_cast<std::size_t>(j) * nx + i] += row[x] >= 128;
-    }
   std::vector<int> us, vs;
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const int area = (xs[i + 1] - xs[i]) * (ys[j + 1] - ys[j]);
-      if (2 * count[static_cast<std::size_t>(j) * nx + i] >= area)
-        us.push_back(std::min(maps.width - 1, static_cast<int>(std::floor((i + 0.5) * grid_px)))),
-            vs.push_back(std::min(maps.height - 1, static_cast<int>(std::floor((j + 0.5) * grid_px))));
-    }
+  const std::vector<int> xs = grid(maps.width, grid_px);
+  for (int y : grid(maps.height, grid_px))
+    for (int x : xs)
+      if (maps.silhouette[static_cast<std::size_t>(y) * maps.width + x] >= 128) us.push_back(x), vs.push_back(y);
   const std::size_t all = us.size();
   const std::size_t n = std::min(all, static_cast<std::size_t>(max_points));
   std::vector<std::size_t> kept(n);

@@ -5,10 +5,9 @@
 // a few grid points of each camera's foreground, fixed per frame, and the share of them that lies inside no
 // limb's projected outline (the quadrilateral of its four contour end points, as self-occlusion uses):
 //   w_f(c) = weight x (foreground points outside every limb) / (foreground points)
-// Points are the centres (at (i + 1/2) grid_px, rounded down) of the grid_px x grid_px cells (from
-// floor(i grid_px)) at least half of whose pixels are foreground (>= 128), so salt noise and thin holes do
-// not count; thinned to at most max_points by taking every (n / max_points)-th in raster order. The test of
-// a point against an outline is coverage_kernels.hpp's.
+// Points are the silhouette map's pixels >= 128 on a grid every grid_px pixels (at (i + 1/2) grid_px,
+// rounded down), thinned to at most max_points by taking every (n / max_points)-th in raster order; the
+// test of a point against an outline is coverage_kernels.hpp's.
 #pragma once
 
 #include <vector>

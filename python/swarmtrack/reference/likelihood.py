@@ -143,26 +143,14 @@ def _samples_on_segments(p0, p1, counts):
 
 
 def foreground_grid_points(silhouette_map, grid_px=16.0, max_points=16):
-    """(u, v) of the centres of the grid_px cells at least half foreground (>= 128), at most max_points of
-    them (cpp/include/swarmtrack/foreground_coverage.hpp)."""
+    """(u, v) of the map's pixels >= 128 on a grid every grid_px, at most max_points of them
+    (cpp/include/swarmtrack/foreground_coverage.hpp)."""
     H, W = silhouette_map.shape
-
-    def edges(size):
-        e = [0]
-        while e[-1] < size:
-            e.append(min(size, int(np.floor(len(e) * grid_px))))
-        return e
-
-    xs, ys = edges(W), edges(H)
-    on = silhouette_map >= 128
-    u, v = [], []
-    for j in range(len(ys) - 1):
-        for i in range(len(xs) - 1):
-            cell = on[ys[j]:ys[j + 1], xs[i]:xs[i + 1]]
-            if 2 * cell.sum() >= cell.size:
-                u.append(min(W - 1, int(np.floor((i + 0.5) * grid_px))))
-                v.append(min(H - 1, int(np.floor((j + 0.5) * grid_px))))
-    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
+    xs = [x for x in (int(np.floor((i + 0.5) * grid_px)) for i in range(W + 1)) if x < W]
+    ys = [y for y in (int(np.floor((j + 0.5) * grid_px)) for j in range(H + 1)) if y < H]
+    gy, gx = np.meshgrid(ys, xs, indexing="ij")
+    on = silhouette_map[gy, gx] >= 128
+    u, v = gx[on].astype(float), gy[on].astype(float)
     if len(u) > max_points:
         keep = np.arange(max_points) * len(u) // max_points
         u, v = u[keep], v[keep]
