@@ -4,7 +4,11 @@
 
 #include <memory>
 #include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
 
+#include "extractor.hpp"
 #include "options.hpp"
 #include "swarmtrack/features.hpp"
 
@@ -35,12 +39,6 @@ py::array_t<std::uint8_t> map_array(const std::vector<std::uint8_t>& m, int w, i
   std::copy(m.begin(), m.end(), out.mutable_data());
   return out;
 }
-
-// The extractor plus the image size each camera expects (0 x 0: any).
-struct Extractor {
-  FeatureExtractor core;
-  std::vector<std::pair<int, int>> sizes;
-};
 
 void check_size(const Extractor& e, int c, const ImageView& v, const std::string& who) {
   const auto [w, h] = e.sizes[c];
@@ -174,7 +172,42 @@ void bind_features(py::module_& m) {
       }, py::arg("images"), py::arg("masks") = py::none(), py::arg("out") = py::none(),
          "images: one uint8 (H, W) or (H, W, 3) RGB array per camera; masks: None or per camera a uint8 mask "
          "(non-zero = foreground) or None to use the learned background model; out: an Observation to "
-         "overwrite and return (reusing its memory; it must not be the one a likelihood is evaluating)");
+         "overwrite and return (reusing its memory; it must not be the one a likelihood is evaluating)")
+      .def("extract_files", [](const Extractor& e, const std::vector<std::string>& images, const py::object& masks,
+                               int mask_threshold, std::shared_ptr<Observation> out) -> py::object {
+        const int C = e.core.cameras();
+        if (static_cast<int>(images.size()) != C)
+          throw py::value_error("images: expected " + std::to_string(C) + " paths (one per camera), got " +
+                                std::to_string(images.size()));
+        if (mask_threshold < 0 || mask_threshold > 255) throw py::value_error("mask_threshold: must be in 0..255");
+        std::vector<FrameFiles> files(C);
+        for (int c = 0; c < C; ++c) {
+          files[c].image = images[c];
+          std::tie(files[c].width, files[c].height) = e.sizes[c];
+          if (files[c].width <= 0 || files[c].height <= 0) return py::none();  // any size: the general path
+        }
+        if (!masks.is_none()) {
+          const py::list ml = masks.cast<py::list>();
+          if (static_cast<int>(ml.size()) != C) throw py::value_error("masks: expected one entry per camera");
+          for (int c = 0; c < C; ++c)
+            if (!ml[c].is_none()) files[c].mask = ml[c].cast<std::string>();
+        }
+        for (int c = 0; c < C; ++c)
+          if (files[c].mask.empty() && !e.core.has_background(c))
+            throw py::value_error("camera " + std::to_string(c) + ": no background model learned and no mask given");
+        std::shared_ptr<Observation> obs = out ? out : std::make_shared<Observation>();
+        int refused;
+        {
+          py::gil_scoped_release release;
+          refused = e.core.extract_files(files, mask_threshold, *obs);
+        }
+        return refused < 0 ? py::cast(obs) : py::none();
+      }, py::arg("images"), py::arg("masks") = py::none(), py::arg("mask_threshold") = 127, py::arg("out") = py::none(),
+         "extract() on BMP files, read straight into the maps' memory on the pool (the tracking loop's fast "
+         "path): images, one path per camera; masks: None or per camera a mask's path (grey values above "
+         "mask_threshold are foreground) or None for the background model. The same maps as extract() on the "
+         "files' contents. None, with out unspecified, when a file is not one the core's reader takes "
+         "(swarmtrack._core.read_grey_bmp says why): read that frame the general way, which reports what is wrong.");
 }
 
 }  // namespace swarmtrack::bindings

@@ -7,6 +7,7 @@ namespace py = pybind11;
 
 namespace swarmtrack::bindings {
 void bind_body_model(py::module_& m);
+void bind_bmp_file(py::module_& m);
 void bind_camera(py::module_& m);
 void bind_features(py::module_& m);
 void bind_likelihood(py::module_& m);
@@ -19,6 +20,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("kernel_level", &swarmtrack::outline::kernel_level,
         "The instruction-set level of the likelihood kernels chosen for this CPU (x86-64-v2/v3/v4 or portable)");
   swarmtrack::bindings::bind_body_model(m);
+  swarmtrack::bindings::bind_bmp_file(m);
   swarmtrack::bindings::bind_camera(m);
   swarmtrack::bindings::bind_features(m);
   swarmtrack::bindings::bind_likelihood(m);

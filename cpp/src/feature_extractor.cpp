@@ -78,26 +78,67 @@ void FeatureExtractor::extract(const std::vector<ImageView>& images, const std::
   obs.cameras.resize(images.size());
   // One task per camera: the maps of different cameras are independent.
   pool_->run(images.size(), [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t c = begin; c < end; ++c) extract_camera(static_cast<int>(c), images[c], masks[c], obs.cameras[c]);
+  }, 1);
+}
+
+void FeatureExtractor::extract_camera(int c, const ImageView& im, const std::uint8_t* mask, FeatureMaps& m) const {
+  const std::size_t P = static_cast<std::size_t>(im.width) * im.height;
+  m.width = im.width, m.height = im.height;
+  m.silhouette.resize(P);
+  m.edge.resize(P);
+  if (!mask)
+    background_[c]->classify(im, m.silhouette.data());
+  else if (mask != m.silhouette.data())  // a mask already in the map is 0 / 255 (extract_files thresholds into it)
+    mask_to_silhouette(mask, P, m.silhouette.data());
+  thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
+  if (im.channels == 3) {
+    grey.resize(P);
+    rgb_to_grey(im, grey.data());
+  }
+  edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
+                    m.edge.data());
+}
+
+int FeatureExtractor::extract_files(const std::vector<FrameFiles>& files, int mask_threshold, Observation& obs,
+                                    BmpRead* why) const {
+  require(static_cast<int>(files.size()) == cameras(), "extract_files: need one entry per camera");
+  require(mask_threshold >= 0 && mask_threshold <= 255, "extract_files: mask_threshold must be in 0..255");
+  for (int c = 0; c < cameras(); ++c) {
+    const FrameFiles& f = files[c];
+    require(f.width > 0 && f.height > 0, "extract_files: camera " + std::to_string(c) + ": no image size");
+    if (f.mask.empty()) {
+      require(background_[c] != nullptr, "extract_files: camera " + std::to_string(c) +
+                                             ": no background model and no foreground mask");
+      const BackgroundModel& bg = *background_[c];
+      require(bg.width() == f.width && bg.height() == f.height && bg.channels() == 1,
+              "extract_files: camera " + std::to_string(c) + ": image size or channels differ from its background frames");
+    }
+  }
+  obs.cameras.resize(files.size());
+  std::vector<BmpRead> result(files.size(), BmpRead::taken);
+  pool_->run(files.size(), [&](std::size_t begin, std::size_t end, int) {
+    thread_local std::vector<std::uint8_t> image;  // per thread, kept: fresh pages cost more than the read
     for (std::size_t c = begin; c < end; ++c) {
-      const ImageView& im = images[c];
+      const FrameFiles& f = files[c];
       FeatureMaps& m = obs.cameras[c];
-      const std::size_t P = static_cast<std::size_t>(im.width) * im.height;
-      m.width = im.width, m.height = im.height;
+      const std::size_t P = static_cast<std::size_t>(f.width) * f.height;
+      image.resize(P);
       m.silhouette.resize(P);
-      m.edge.resize(P);
-      if (masks[c])
-        mask_to_silhouette(masks[c], P, m.silhouette.data());
-      else
-        background_[c]->classify(im, m.silhouette.data());
-      thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
-      if (im.channels == 3) {
-        grey.resize(P);
-        rgb_to_grey(im, grey.data());
-      }
-      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
-                        m.edge.data());
+      BmpRead r = read_grey_bmp(f.image, f.width, f.height, -1, image.data());
+      if (r == BmpRead::taken && !f.mask.empty()) r = read_grey_bmp(f.mask, f.width, f.height, mask_threshold, m.silhouette.data());
+      result[c] = r;
+      if (r != BmpRead::taken) continue;
+      extract_camera(static_cast<int>(c), ImageView{image.data(), f.width, f.height, 1},
+                     f.mask.empty() ? nullptr : m.silhouette.data(), m);
     }
   }, 1);
+  for (std::size_t c = 0; c < files.size(); ++c)
+    if (result[c] != BmpRead::taken) {
+      if (why) *why = result[c];
+      return static_cast<int>(c);
+    }
+  return -1;
 }
 
 }  // namespace swarmtrack

@@ -63,7 +63,13 @@ def views_subset(seq, views):
         backgrounds=None if seq.backgrounds is None else (lambda c: seq.backgrounds(views[c])),
         masks=None if seq.masks is None else (lambda t: pick(seq.masks(t))),
         read_into=None,                                  # it would read every camera
+        frame_files=None if seq.frame_files is None else (lambda t: _picked_files(seq.frame_files(t), pick)),
         metadata={**seq.metadata, "views": views})
+
+
+def _picked_files(files, pick):
+    images, masks, threshold = files
+    return pick(images), None if masks is None else pick(masks), threshold
 
 
 def held_out_views(seq, track_fn, masks=None, views=None, body=None, all_view_poses=None, progress=None) -> dict:

@@ -5,7 +5,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
+
+#include "swarmtrack/bmp_file.hpp"
 
 namespace swarmtrack {
 
@@ -48,6 +51,13 @@ struct FeatureMaps {
 // One frame's features, all cameras.
 struct Observation {
   std::vector<FeatureMaps> cameras;
+};
+
+// One camera's files of a frame, for FeatureExtractor::extract_files: its image and its foreground mask
+// (empty: classify with the background model), BMPs of width x height that read_grey_bmp reads.
+struct FrameFiles {
+  std::string image, mask;
+  int width = 0, height = 0;
 };
 
 // Per-pixel Gaussian mixture of the background of one camera (learned once; classification is cheap).
@@ -98,8 +108,19 @@ class FeatureExtractor {
   // cost page faults (glibc returns freed heap tops to the system), about as much as the extraction itself.
   void extract(const std::vector<ImageView>& images, const std::vector<const std::uint8_t*>& masks,
                Observation& out) const;
+  // The same from BMP files, the mask thresholded at mask_threshold (255 where the grey value exceeds it)
+  // as a ready-made mask: one task per camera on the pool reads its image into a buffer of the thread's
+  // and its mask straight into the silhouette map (read_grey_bmp), then extracts. The maps are those of
+  // extract() on the decoded images and masks. Returns -1, or the first camera with a file read_grey_bmp
+  // did not take (why: what it did with it); out is then unspecified, and the caller reads the frame the
+  // general way.
+  int extract_files(const std::vector<FrameFiles>& files, int mask_threshold, Observation& out,
+                    BmpRead* why = nullptr) const;
 
  private:
+  // One camera's maps from its decoded image and mask (nullptr: the background model), on this thread.
+  void extract_camera(int camera, const ImageView& image, const std::uint8_t* mask, FeatureMaps& maps) const;
+
   FeatureOptions options_;
   std::vector<std::unique_ptr<BackgroundModel>> background_;
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared

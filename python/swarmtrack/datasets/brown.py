@@ -169,6 +169,12 @@ def load(path, motion_prior: MotionPrior = None, training_poses=None, name=None)
         if masks_out is not None and have_fg:
             read(mask_files, t, masks_out, MASK_THRESHOLD)
 
+    image_paths = [[str(f) for f in files] for files in frame_files]
+    mask_paths = [[str(f) for f in files] for files in mask_files] if have_fg else None
+
+    def files(t):
+        return ([p[t] for p in image_paths], [p[t] for p in mask_paths] if have_fg else None, MASK_THRESHOLD)
+
     gt = _read_ground_truth(root, n_frames)
     ground_truth = None
     if gt is not None:
@@ -179,7 +185,7 @@ def load(path, motion_prior: MotionPrior = None, training_poses=None, name=None)
 
     return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=frames,
                     masks=masks if have_fg else None, ground_truth=ground_truth, motion_prior=motion_prior,
-                    initial_pose=initial_pose, fps=60.0, read_into=read_into,
+                    initial_pose=initial_pose, fps=60.0, read_into=read_into, frame_files=files,
                     metadata={"layout": "brown", "path": str(root), "camera_names": [d.name for d in cam_dirs]})
 
 

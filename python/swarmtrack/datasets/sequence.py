@@ -53,7 +53,11 @@ class Sequence:
     read_into(t, images, masks) (optional, greyscale sources) -> None: frame t's images, and its masks when
     masks is not None, written into the given per-camera (H, W) uint8 arrays; the same values as frames(t)
     and masks(t) without allocating (`observation`, hence the tracking loop, uses it; a copy that replaces
-    frames or masks must replace or drop it too).
+    frames or masks must replace or drop it too, and frame_files likewise);
+    frame_files(t) (optional, BMP sources) -> (image paths, mask paths or None, mask threshold): the files
+    whose contents frames(t) and masks(t) are (a mask's grey values above the threshold are foreground), for
+    the core's reader (`FeatureExtractor.extract_files`), which reads and extracts them on the thread pool;
+    a frame with a file it does not take is read through read_into or frames, which say what is wrong.
     """
     name: str
     cameras: list
@@ -69,6 +73,7 @@ class Sequence:
     frame_numbers: Optional[np.ndarray] = None   # the source's own frame number of each index
     metadata: dict = field(default_factory=dict)
     read_into: Optional[Callable[[int, list, Optional[list]], None]] = None
+    frame_files: Optional[Callable[[int], tuple]] = None
     feature_options: Optional[dict] = None       # FeatureOptions fields this source needs (default: the defaults)
 
     def __post_init__(self):
@@ -130,6 +135,16 @@ class Sequence:
     def observation(self, t: int, options=None, out=None):
         """The feature maps of frame t (a swarmtrack.Observation), all cameras; out: an Observation to
         overwrite (reusing its memory) instead of a new one."""
+        if self.frame_files is not None:
+            self._check_index(t)
+            images, masks, threshold = self.frame_files(t)
+            obs = self.feature_extractor(options).extract_files(images, masks, threshold, out=out)
+            if obs is not None:
+                return obs      # else a file the core does not take: the general reader says what is wrong
+        return self.general_observation(t, options, out)
+
+    def general_observation(self, t: int, options=None, out=None):
+        """`observation` without frame_files: through read_into, else frames and masks."""
         if self.read_into is not None:
             images, masks = self.frame_buffers()
             self._check_index(t)
