@@ -1,6 +1,7 @@
 """Reading frames fast: GreyBmpReader gives OpenCV's values for every BMP (its own path for the grey layout,
 OpenCV for the rest), the Brown loader's read_into gives what frames() and masks() give, and the tracking
 loop's ObservationPipeline gives the same results as the plain loop, with reading errors at their frame."""
+import dataclasses
 import shutil
 import struct
 
@@ -121,9 +122,18 @@ def test_the_pipeline_raises_a_reading_error_at_its_frame(folder, tmp_path):
     assert len(log) == 1 + 3                        # the configuration and frames 0-2, then the error
 
 
-def test_a_pipeline_left_early_stops_its_thread(folder):
+@pytest.mark.parametrize("reader", ["core", "python"])
+def test_a_pipeline_left_early_stops_its_thread(folder, reader):
     seq = brown.load(folder)
+    if reader == "python":
+        seq = dataclasses.replace(seq, frame_files=None)
     pipe = ObservationPipeline(seq, 0, len(seq))
+    assert (pipe._reader is not None) == (reader == "core")
     pipe.next()
     pipe.close()                                    # without stepped(): its thread waits for that, and stops
-    assert not pipe._thread.is_alive()
+    if reader == "python":
+        assert not pipe._thread.is_alive()
+    else:                                           # joined by close(); a closed reader gives no more frames
+        with pytest.raises(RuntimeError, match="closed"):
+            pipe.stepped()
+            pipe._reader.next()

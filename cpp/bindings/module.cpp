@@ -10,6 +10,7 @@ void bind_body_model(py::module_& m);
 void bind_bmp_file(py::module_& m);
 void bind_camera(py::module_& m);
 void bind_features(py::module_& m);
+void bind_frame_reader(py::module_& m);
 void bind_likelihood(py::module_& m);
 void bind_trackers(py::module_& m);
 }  // namespace swarmtrack::bindings
@@ -23,6 +24,7 @@ PYBIND11_MODULE(_core, m) {
   swarmtrack::bindings::bind_bmp_file(m);
   swarmtrack::bindings::bind_camera(m);
   swarmtrack::bindings::bind_features(m);
+  swarmtrack::bindings::bind_frame_reader(m);
   swarmtrack::bindings::bind_likelihood(m);
   swarmtrack::bindings::bind_trackers(m);
 }

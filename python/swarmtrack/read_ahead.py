@@ -13,6 +13,13 @@ them, which is within that machine's noise; docs/performance.md.)
 Two Observations alternate: the tracker holds the one of frame t, the other is free once step t has set
 its observation. Frames come out in order; an error raised reading or extracting a frame is raised by
 `next` for that frame, not before. Results are identical to the loop without it.
+
+A sequence of BMP files (`Sequence.frame_files`: the Brown layout) is read by the core instead
+(`_core.FrameReader`): a C++ thread that starts frame t + 1 the moment `stepped` is called, where a Python
+thread would first wait for the interpreter lock the loop holds while it scores, and reads each camera's
+files straight into the maps' memory, one task per camera on the pool. A frame with a file the core's
+reader does not take is read by `next` the general way (`Sequence.general_observation`), which says what
+is wrong with it.
 """
 from __future__ import annotations
 
@@ -34,14 +41,20 @@ class ObservationPipeline:
     """
 
     def __init__(self, seq, start, stop, options=None):
-        from swarmtrack._core import Observation
+        from swarmtrack._core import FrameReader, Observation
         self._seq, self._start, self._stop, self._options = seq, int(start), int(stop), options
-        seq.feature_extractor(options)      # background models learned here, before the thread starts
+        fx = seq.feature_extractor(options)      # background models learned here, before the thread starts
+        self._stepped = self._start - 1   # the last frame whose step has returned
+        self._next = self._start
+        self._reader = self._thread = None
+        files = [seq.frame_files(t) for t in range(self._start, self._stop)] if seq.frame_files else []
+        if files and len({f[2] for f in files}) == 1:     # one mask threshold (a source's own rule)
+            masks = None if files[0][1] is None else [f[1] for f in files]
+            self._reader = FrameReader(fx, [f[0] for f in files], masks, files[0][2])
+            return
         self._observations = [Observation(), Observation()]
         self._cond = threading.Condition()
         self._ready = {}            # frame -> (observation, seconds) or exception
-        self._stepped = self._start - 1   # the last frame whose step has returned
-        self._next = self._start
         self._closing = False
         self._thread = threading.Thread(target=self._work, name=f"observations {seq.name}", daemon=True)
         self._thread.start()
@@ -73,6 +86,15 @@ class ObservationPipeline:
             raise IndexError(f"ObservationPipeline: frames {self._start}..{self._stop - 1} are all out")
         if self._stepped < t - 1:
             raise RuntimeError("ObservationPipeline.next: call stepped() after each tracker step")
+        if self._reader is not None:
+            obs, refused, seconds = self._reader.next()
+            self._next += 1
+            if refused is not None:       # a file the core does not take: read it here, the general way
+                import time
+                t0 = time.perf_counter()
+                obs = self._seq.general_observation(t, self._options, out=obs)
+                seconds += time.perf_counter() - t0
+            return obs, seconds
         with self._cond:
             self._cond.wait_for(lambda: t in self._ready)
             item = self._ready.pop(t)
@@ -83,11 +105,18 @@ class ObservationPipeline:
 
     def stepped(self):
         """The tracker's step on the last frame has returned (it no longer reads the frame before)."""
+        if self._reader is not None:
+            self._stepped = self._next - 1
+            self._reader.stepped()
+            return
         with self._cond:
             self._stepped = self._next - 1
             self._cond.notify_all()
 
     def close(self):
+        if self._reader is not None:
+            self._reader.close()
+            return
         with self._cond:
             self._closing = True
             self._cond.notify_all()
