@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['APF', 'APSOPF', 'ApfOptions', 'ApsoOptions', 'BodyModel', 'Camera', 'Estimate', 'FeatureExtractor', 'FeatureOptions', 'Likelihood', 'LikelihoodOptions', 'Observation', 'PF', 'PSOPF', 'PfOptions', 'PsoOptions', 'Tracker', 'apf_beta_for_survival', 'default_pose_parameters', 'default_shape', 'dof_names', 'hardware_threads', 'joint_names', 'kernel_level', 'limb_names', 'philox4x32_10', 'philox_normals']
+__all__: list[str] = ['APF', 'APSOPF', 'ApfOptions', 'ApsoOptions', 'BodyModel', 'Camera', 'Estimate', 'FeatureExtractor', 'FeatureOptions', 'FrameReader', 'Likelihood', 'LikelihoodOptions', 'Observation', 'PF', 'PSOPF', 'PfOptions', 'PsoOptions', 'Tracker', 'apf_beta_for_survival', 'default_pose_parameters', 'default_shape', 'dof_names', 'hardware_threads', 'joint_names', 'kernel_level', 'limb_names', 'philox4x32_10', 'philox_normals', 'read_grey_bmp']
 class BodyModel:
     """
     The Brown 31-DOF body model (immutable).
@@ -234,12 +234,39 @@ class FeatureExtractor:
         """
         images: one uint8 (H, W) or (H, W, 3) RGB array per camera; masks: None or per camera a uint8 mask (non-zero = foreground) or None to use the learned background model; out: an Observation to overwrite and return (reusing its memory; it must not be the one a likelihood is evaluating)
         """
+    def extract_files(self, images: collections.abc.Sequence[str], masks: typing.Any = None, mask_threshold: typing.SupportsInt | typing.SupportsIndex = 127, out: Observation = None) -> typing.Any:
+        """
+        extract() on BMP files, read straight into the maps' memory on the pool (the tracking loop's fast path): images, one path per camera; masks: None or per camera a mask's path (grey values above mask_threshold are foreground) or None for the background model. The same maps as extract() on the files' contents. None, with out unspecified, when a file is not one the core's reader takes (swarmtrack._core.read_grey_bmp says why): read that frame the general way, which reports what is wrong.
+        """
     def has_background(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> bool:
         ...
     def learn_background(self, camera: typing.SupportsInt | typing.SupportsIndex, frames: typing.Any) -> None:
         ...
     @property
     def options(self) -> FeatureOptions:
+        ...
+class FrameReader:
+    """
+    BMP frames read and extracted one frame ahead on a C++ thread (frame_reader.hpp; swarmtrack.read_ahead uses it).
+    """
+    def __init__(self, extractor: FeatureExtractor, images: collections.abc.Sequence[collections.abc.Sequence[str]], masks: typing.Any = None, mask_threshold: typing.SupportsInt | typing.SupportsIndex = 127) -> None:
+        """
+        images[k][c]: frame k's image path of camera c; masks: None or masks[k][c] a path or None (the background model); grey values above mask_threshold are foreground. Frame 0 is read at once.
+        """
+    def close(self) -> None:
+        """
+        stop the thread (idempotent)
+        """
+    def next(self) -> tuple[Observation, typing.Any, float]:
+        """
+        (observation, refused, seconds): the next frame's maps (waits for them); refused is None, or (camera, why) for a frame with a file the core's reader does not take, whose maps are then for the caller to extract into observation the general way; seconds: the reader's time on the frame.
+        """
+    def stepped(self) -> None:
+        """
+        the tracker's step on the last frame has returned
+        """
+    @property
+    def frames(self) -> int:
         ...
 class LikelihoodOptions:
     """
@@ -660,6 +687,10 @@ def philox4x32_10(counter: typing.Annotated[collections.abc.Sequence[typing.Supp
 def philox_normals(counter: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"], k0: typing.SupportsInt | typing.SupportsIndex, k1: typing.SupportsInt | typing.SupportsIndex, blocks: typing.SupportsInt | typing.SupportsIndex) -> list[float]:
     """
     the standard normals of blocks 0 .. blocks - 1 (block index in counter[3]'s low 16 bits), for cross-checks
+    """
+def read_grey_bmp(path: str, width: typing.SupportsInt | typing.SupportsIndex, height: typing.SupportsInt | typing.SupportsIndex, threshold: typing.SupportsInt | typing.SupportsIndex = -1) -> tuple:
+    """
+    The tracking loop's BMP reader (bmp_file.hpp): ("taken", (H, W) uint8 grey image, or 0 / 255 above threshold) or (why not, None) for a file it leaves to the general reader: "unreadable", "another BMP layout", "another size", "truncated".
     """
 dof_names: list = ['pelvis rotation x', 'pelvis rotation y', 'pelvis rotation z', 'pelvis x', 'pelvis y', 'pelvis z', 'left hip x', 'left hip y', 'left hip z', 'left knee', 'right hip x', 'right hip y', 'right hip z', 'right knee', 'left clavicle x', 'left clavicle y', 'left shoulder x', 'left shoulder y', 'left shoulder z', 'left elbow', 'right clavicle x', 'right clavicle y', 'right shoulder x', 'right shoulder y', 'right shoulder z', 'right elbow', 'thorax y', 'thorax z', 'head x', 'head y', 'head z']
 joint_names: list = ['pelvis', 'thorax', 'left_hip', 'left_knee', 'left_ankle', 'right_hip', 'right_knee', 'right_ankle', 'left_shoulder', 'left_elbow', 'left_wrist', 'right_shoulder', 'right_elbow', 'right_wrist', 'neck', 'head_top']
