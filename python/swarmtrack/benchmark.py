@@ -44,14 +44,17 @@ def binary_path():
     return found[0] if found else None
 
 
-def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder=None):
+def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder=None, rounds=3):
     """Tracker-only against end-to-end frames/s on 2 threads, per tracker, from a Brown folder on disk.
 
     The scene's frame is written `frames` times in the Brown layout (4 x 644x488 8-bit BMPs and their
     foreground masks, the silhouettes of `obs`). Tracker-only: the tracker's steps on the folder's frames
     already read and extracted (frames / the sum of the steps' seconds). End-to-end: `track_sequence` on
     the folder, as `swarmtrack track` runs it (reading, extraction, tracking, scoring, the resume log;
-    no plots or exports): frames / the loop's wall time."""
+    no plots or exports): frames / the loop's wall time. The two alternate `rounds` times per tracker, so
+    that a change in the machine's load moves both: the figures are medians over the rounds, the ratio
+    the median of each round's ratio. Also the process's CPU time per frame of each (time.process_time:
+    every thread, spinning included), which a busy machine moves less than wall time."""
     import tempfile
 
     import swarmtrack as st
@@ -61,29 +64,40 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
     masks = [obs.silhouette_map(c) for c in range(len(scene.cameras))]
     seq = Sequence(name="bench", cameras=scene.cameras, body=body, n_frames=frames, frames=lambda t: scene.images,
                    masks=lambda t: masks, motion_prior=prior, initial_pose=scene.pose)
-    out = {"frames": frames, "source": f"Brown folder on disk: {len(scene.cameras)} x "
-                                       f"{scene.cameras[0].width}x{scene.cameras[0].height} BMP frames and masks"}
+    out = {"frames": frames, "rounds": rounds,
+           "source": f"Brown folder on disk: {len(scene.cameras)} x "
+                     f"{scene.cameras[0].width}x{scene.cameras[0].height} BMP frames and masks"}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(folder) if folder is not None else Path(tmp) / "brown"
         brown.export_brown(seq, root)
         disk = brown.load(root, motion_prior=prior)
         observations = [disk.observation(t) for t in range(frames)]
         for name in ("pf", "apf", "psopf", "apsopf"):
-            lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(threads=0))
-            tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
-            tracker.initialise(disk.initial_pose)
-            steps = sum(tracker.step(o).seconds for o in observations)
-            run = track_sequence(disk, name, seed=seed, preset=preset, out_dir=Path(tmp) / name, progress=False,
-                                 plots=False, exports=False)
-            row = {"tracker_fps": frames / steps, "end_to_end_fps": frames / run["wall_seconds"],
-                   "end_to_end_tracker_fps": run["tracker_fps"]}
-            row["tracker_over_end_to_end"] = row["tracker_fps"] / row["end_to_end_fps"]
+            runs = []
+            for r in range(rounds):
+                lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(threads=0))
+                tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
+                tracker.initialise(disk.initial_pose)
+                cpu = time.process_time()
+                steps = sum(tracker.step(o).seconds for o in observations)
+                cpu_alone = time.process_time() - cpu
+                cpu = time.process_time()
+                run = track_sequence(disk, name, seed=seed, preset=preset, out_dir=Path(tmp) / f"{name}-{r}",
+                                     progress=False, plots=False, exports=False)
+                cpu_e2e = time.process_time() - cpu
+                runs.append({"tracker_fps": frames / steps, "end_to_end_fps": frames / run["wall_seconds"],
+                             "end_to_end_tracker_fps": run["tracker_fps"],
+                             "tracker_over_end_to_end": run["wall_seconds"] / steps,
+                             "tracker_cpu_ms_per_frame": 1e3 * cpu_alone / frames,
+                             "end_to_end_cpu_ms_per_frame": 1e3 * cpu_e2e / frames})
+            row = {key: float(np.median([x[key] for x in runs])) for key in runs[0]}
+            row["ratios"] = [x["tracker_over_end_to_end"] for x in runs]
             out[name] = row
     return out
 
 
 def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=True, progress=None,
-        preset="default", end_to_end_frames=60):
+        preset="default", end_to_end_frames=60, end_to_end_rounds=3):
     import swarmtrack as st
     from swarmtrack.reference.likelihood import log_likelihood
     from swarmtrack.reference.scene import Scene
@@ -156,7 +170,8 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
 
     if end_to_end_frames:
         say("end to end")
-        result["end_to_end"] = end_to_end(scene, body, prior, obs, end_to_end_frames, seed, preset)
+        result["end_to_end"] = end_to_end(scene, body, prior, obs, end_to_end_frames, seed, preset,
+                                          rounds=end_to_end_rounds)
 
     binary = binary_path() if with_binary else None
     if binary is not None:

@@ -20,6 +20,8 @@ def add_parser(sub):
     p.add_argument("--no-binary", action="store_true", help="do not run the standalone C++ benchmark binary")
     p.add_argument("--end-to-end-frames", type=int, default=60, metavar="N",
                    help="frames of the Brown folder written for the end-to-end timing (0: skip it; default 60)")
+    p.add_argument("--end-to-end-rounds", type=int, default=3, metavar="N",
+                   help="tracker-only and end-to-end runs alternated N times per tracker; medians (default 3)")
     p.add_argument("--preset", choices=("default", "paper"), default="default",
                    help="the trackers' settings (swarmtrack.presets; default: default)")
     return p
@@ -32,8 +34,10 @@ def run(args):
         raise ValueError("--repeats and --frames must be positive")
     if args.end_to_end_frames < 0 or args.end_to_end_frames == 1:
         raise ValueError("--end-to-end-frames must be 0 (skip) or at least 2")
+    if args.end_to_end_rounds < 1:
+        raise ValueError(f"--end-to-end-rounds must be at least 1, got {args.end_to_end_rounds}")
     r = benchmark.run(repeats=args.repeats, frames=args.frames, with_binary=not args.no_binary, preset=args.preset,
-                      end_to_end_frames=args.end_to_end_frames,
+                      end_to_end_frames=args.end_to_end_frames, end_to_end_rounds=args.end_to_end_rounds,
                       progress=lambda m: print(f"bench: {m}", file=sys.stderr))
     lik = r["likelihood"]
     print(f"features (4 views): {r['features_ms_per_frame']:.2f} ms per frame on 1 thread, "
@@ -48,12 +52,13 @@ def run(args):
               f"(medians over frames)")
     e2e = r.get("end_to_end")
     if e2e:
-        print(f"end to end ({e2e['frames']} frames of a {e2e['source']}; 2 threads): tracker-only / end-to-end "
-              f"frames/s")
+        print(f"end to end ({e2e['frames']} frames of a {e2e['source']}; 2 threads; medians of "
+              f"{e2e.get('rounds', 1)} alternating rounds): tracker-only / end-to-end frames/s, CPU ms per frame")
         for name in ("pf", "apf", "psopf", "apsopf"):
             t = e2e[name]
             print(f"{name:7s} {t['tracker_fps']:6.1f} / {t['end_to_end_fps']:6.1f} fps "
-                  f"(x{t['tracker_over_end_to_end']:.2f})")
+                  f"(x{t['tracker_over_end_to_end']:.2f}); CPU {t['tracker_cpu_ms_per_frame']:.2f} / "
+                  f"{t['end_to_end_cpu_ms_per_frame']:.2f} ms")
     if args.json:
         write_atomically(args.json, json.dumps(r, indent=1) + "\n")
         print(f"wrote {args.json}")
