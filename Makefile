@@ -48,7 +48,7 @@ test-sanitize: deps
 # The C++ tests that run threads (the pool, its shares and teams, the parallel searches and batches, the
 # extractor's pool) under ThreadSanitizer; without address-space randomisation, which TSan's memory
 # layout may not accept.
-TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:FusedSearch*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*
+TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:FusedSearch*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*:FrameReader*
 test-tsan: deps
 	cmake -S . -B build-tsan $(SANITIZER_BUILD) -DCMAKE_CXX_FLAGS=-fsanitize=thread \
 	  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
