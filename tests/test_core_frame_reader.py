@@ -141,11 +141,20 @@ def test_extract_files_gives_extract_of_the_files_contents(tmp_path, image):
         fx.extract_files([str(tmp_path / "b.bmp")])
 
 
-@pytest.fixture(scope="module")
-def folder(tmp_path_factory):
-    """A Brown folder of odd width (161: rows padded to 164 bytes), frames in several BMP layouts."""
-    seq = make_sequence(frames=5, seed=4, noise="clean", backgrounds=2, width=161, height=122)
+@pytest.fixture(scope="module", params=[161, 164])
+def folder(tmp_path_factory, request):
+    """A Brown folder of odd width (161: rows padded to 164 bytes) or not (164), frames in several BMP
+    layouts."""
+    width = request.param
+    seq = make_sequence(frames=5, seed=4, noise="clean", backgrounds=2, width=width, height=122)
     root = brown.export_brown(seq, tmp_path_factory.mktemp("brown"))
+    top_down = root / "CAM4" / "image0002.bmp"
+    data = bytearray(top_down.read_bytes())
+    stride = (width + 3) // 4 * 4
+    rows = [data[1078 + r * stride:1078 + (r + 1) * stride] for r in range(122)]
+    data[1078:] = b"".join(reversed(rows))
+    struct.pack_into("<i", data, 22, -122)                                      # rows stored top-down
+    top_down.write_bytes(bytes(data))
     cam, fg = root / "CAM2" / "image0001.bmp", root / "FG3" / "image0002.bmp"
     cv2.imwrite(str(cam), np.dstack([read_bmp(cam)] * 3))                     # 24 bits
     data = bytearray(fg.read_bytes())
@@ -156,12 +165,13 @@ def folder(tmp_path_factory):
     return root
 
 
-def test_brown_observations_are_the_python_readers(folder):
+@pytest.mark.parametrize("options", [None, st.FeatureOptions(mask_edges_with_silhouette=True, mask_dilation_px=2)])
+def test_brown_observations_are_the_python_readers(folder, options):
     seq = brown.load(folder)
     assert seq.frame_files is not None
-    fx = seq.feature_extractor()
+    fx = seq.feature_extractor(options)
     for t in range(len(seq)):
-        fast, general = seq.observation(t), seq.general_observation(t)
+        fast, general = seq.observation(t, options), seq.general_observation(t, options)
         plain = fx.extract(seq.images(t), seq.foreground_masks(t))
         for c in range(len(seq.cameras)):
             for obs in (fast, general):
@@ -187,7 +197,7 @@ def test_the_core_reader_gives_the_python_readers_track(folder, tmp_path):
 @pytest.mark.parametrize("damage, message", [
     ("truncate", r"CAM2/image0003\.bmp: not a readable image"),
     ("delete", r"CAM2/image0003\.bmp: file not found"),
-    ("resize", r"CAM2/image0003\.bmp: image is 160 x 122, the camera's first frame is 161 x 122"),
+    ("resize", r"CAM2/image0003\.bmp: image is {w1} x 122, the camera's first frame is {w} x 122"),
     ("garbage", r"CAM2/image0003\.bmp: not a readable image"),
 ])
 def test_bad_files_get_the_python_readers_errors_at_their_frame(folder, tmp_path, damage, message):
@@ -200,9 +210,10 @@ def test_bad_files_get_the_python_readers_errors_at_their_frame(folder, tmp_path
     elif damage == "delete":
         bad.unlink()
     elif damage == "resize":
-        bad.write_bytes(encode_grey_bmp(read_bmp(bad)[:, :160]))
+        bad.write_bytes(encode_grey_bmp(read_bmp(bad)[:, :-1]))
     else:
         bad.write_bytes(b"BM" + bytes(5000))
+    message = message.format(w=seq.cameras[1].width, w1=seq.cameras[1].width - 1)
     with pytest.raises(st.FormatError, match=message):
         seq.general_observation(3)
     with pytest.raises(st.FormatError, match=message):
