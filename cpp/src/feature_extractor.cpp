@@ -115,29 +115,43 @@ int FeatureExtractor::extract_files(const std::vector<FrameFiles>& files, int ma
               "extract_files: camera " + std::to_string(c) + ": image size or channels differ from its background frames");
     }
   }
-  obs.cameras.resize(files.size());
-  std::vector<BmpRead> result(files.size(), BmpRead::taken);
-  pool_->run(files.size(), [&](std::size_t begin, std::size_t end, int) {
-    thread_local std::vector<std::uint8_t> image;  // per thread, kept: fresh pages cost more than the read
-    for (std::size_t c = begin; c < end; ++c) {
+  std::lock_guard<std::mutex> lock(files_mutex_);
+  const std::size_t C = files.size();
+  obs.cameras.resize(C);
+  file_images_.resize(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    const std::size_t P = static_cast<std::size_t>(files[c].width) * files[c].height;
+    file_images_[c].resize(P);
+    obs.cameras[c].silhouette.resize(P);
+  }
+  // Files first, a task each: a camera's reads are a third of its work, so a thread that joins late (on
+  // two cores the loop's Python holds one just after a step) still finds some before the edge maps,
+  // which are the second batch, a task per camera.
+  std::vector<BmpRead> result(C, BmpRead::taken), mask_result(C, BmpRead::taken);
+  pool_->run(2 * C, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t c = i % C;
       const FrameFiles& f = files[c];
-      FeatureMaps& m = obs.cameras[c];
-      const std::size_t P = static_cast<std::size_t>(f.width) * f.height;
-      image.resize(P);
-      m.silhouette.resize(P);
-      BmpRead r = read_grey_bmp(f.image, f.width, f.height, -1, image.data());
-      if (r == BmpRead::taken && !f.mask.empty()) r = read_grey_bmp(f.mask, f.width, f.height, mask_threshold, m.silhouette.data());
-      result[c] = r;
-      if (r != BmpRead::taken) continue;
-      extract_camera(static_cast<int>(c), ImageView{image.data(), f.width, f.height, 1},
-                     f.mask.empty() ? nullptr : m.silhouette.data(), m);
+      if (i < C)
+        result[c] = read_grey_bmp(f.image, f.width, f.height, -1, file_images_[c].data());
+      else if (!f.mask.empty())
+        mask_result[c] = read_grey_bmp(f.mask, f.width, f.height, mask_threshold, obs.cameras[c].silhouette.data());
     }
   }, 1);
-  for (std::size_t c = 0; c < files.size(); ++c)
+  for (std::size_t c = 0; c < C; ++c)
+    if (result[c] == BmpRead::taken) result[c] = mask_result[c];
+  for (std::size_t c = 0; c < C; ++c)
     if (result[c] != BmpRead::taken) {
       if (why) *why = result[c];
       return static_cast<int>(c);
     }
+  pool_->run(C, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const FrameFiles& f = files[c];
+      extract_camera(static_cast<int>(c), ImageView{file_images_[c].data(), f.width, f.height, 1},
+                     f.mask.empty() ? nullptr : obs.cameras[c].silhouette.data(), obs.cameras[c]);
+    }
+  }, 1);
   return -1;
 }
 

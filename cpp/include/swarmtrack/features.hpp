@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -109,9 +110,9 @@ class FeatureExtractor {
   void extract(const std::vector<ImageView>& images, const std::vector<const std::uint8_t*>& masks,
                Observation& out) const;
   // The same from BMP files, the mask thresholded at mask_threshold (255 where the grey value exceeds it)
-  // as a ready-made mask: one task per camera on the pool reads its image into a buffer of the thread's
-  // and its mask straight into the silhouette map (read_grey_bmp), then extracts. The maps are those of
-  // extract() on the decoded images and masks. Returns -1, or the first camera with a file read_grey_bmp
+  // as a ready-made mask, in two batches on the pool: one task per file (read_grey_bmp: an image into a
+  // buffer of the extractor's, a mask straight into the silhouette map), then one per camera (its maps).
+  // The maps are those of extract() on the decoded images and masks. Returns -1, or the first camera with a file read_grey_bmp
   // did not take (why: what it did with it); out is then unspecified, and the caller reads the frame the
   // general way.
   int extract_files(const std::vector<FrameFiles>& files, int mask_threshold, Observation& out,
@@ -124,6 +125,10 @@ class FeatureExtractor {
   FeatureOptions options_;
   std::vector<std::unique_ptr<BackgroundModel>> background_;
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared
+  // extract_files' images between its two batches (read, then edge maps), one per camera; the mutex makes
+  // concurrent calls take turns with them.
+  mutable std::mutex files_mutex_;
+  mutable std::vector<std::vector<std::uint8_t>> file_images_;
 };
 
 // The edge distance map of one greyscale image (uint8, height * width); silhouette may be null. The row
