@@ -17,9 +17,9 @@ its observation. Frames come out in order; an error raised reading or extracting
 A sequence of BMP files (`Sequence.frame_files`: the Brown layout) is read by the core instead
 (`_core.FrameReader`): a C++ thread that starts frame t + 1 the moment `stepped` is called, where a Python
 thread would first wait for the interpreter lock the loop holds while it scores, and reads each camera's
-files straight into the maps' memory, one task per camera on the pool. A frame with a file the core's
-reader does not take is read by `next` the general way (`Sequence.general_observation`), which says what
-is wrong with it.
+files straight into the maps' memory, on the pool (a task per file, then per camera). A frame with a file
+the core's reader does not take is read by `next` the general way (`Sequence.general_observation`), which
+says what is wrong with it.
 """
 from __future__ import annotations
 

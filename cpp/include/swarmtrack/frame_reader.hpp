@@ -2,8 +2,8 @@
 //
 // A loop frame is: take frame t's Observation, step the tracker, then score and log frame t in Python.
 // The step keeps every core busy (its threads meet at spin barriers), so frame t + 1 is read and
-// extracted after step t has returned, on the pool the step uses (one task per camera:
-// FeatureExtractor::extract_files), while Python scores frame t. The thread is a C++ one, so it starts the
+// extracted after step t has returned, on the pool the step uses (FeatureExtractor::extract_files: a
+// task per file, then per camera), while Python scores frame t. The thread is a C++ one, so it starts the
 // moment stepped() is called: a Python thread would first wait for the interpreter lock, which the loop
 // holds while it scores.
 //
