@@ -78,12 +78,17 @@ def main(argv=None):
     if "read_ahead" in inspect.signature(track_sequence).parameters:   # older builds have no helper thread
         options["read_ahead"] = not args.sequential
     observations = [seq.observation(t) for t in range(len(seq))] if args.alone else None
+    try:                        # the likelihood options track_sequence uses (older builds: the defaults)
+        from swarmtrack.presets import preset_likelihood
+        likelihood = preset_likelihood("default")
+    except ImportError:
+        likelihood = {}
     with tempfile.TemporaryDirectory() as out:
         for r in range(args.rounds):
             for name in algorithms:
                 row = {"algorithm": name, "round": r, "sequential": args.sequential, "fifo": args.fifo}
                 if observations is not None:
-                    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions())
+                    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**likelihood))
                     tracker = st.make_tracker(name, lik, seq.motion_prior, seed=args.seed)
                     tracker.initialise(seq.initial_pose)
                     with _timed_loop(args.fifo):

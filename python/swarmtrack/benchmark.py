@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from swarmtrack.presets import preset_likelihood
+
 
 def _median_seconds(fn, repeats):
     fn()  # warm-up
@@ -75,7 +77,8 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
         for name in ("pf", "apf", "psopf", "apsopf"):
             runs = []
             for r in range(rounds):
-                lik = st.Likelihood(disk.body, disk.cameras, st.LikelihoodOptions(threads=0))
+                options = st.LikelihoodOptions(**preset_likelihood(preset), threads=0)
+                lik = st.Likelihood(disk.body, disk.cameras, options)
                 tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
                 tracker.initialise(disk.initial_pose)
                 cpu = time.process_time()
@@ -110,7 +113,9 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                           "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
               "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats, "preset": preset,
-                           "likelihood": repr(st.LikelihoodOptions()), "features": repr(st.FeatureOptions())}}
+                           "likelihood": repr(st.LikelihoodOptions()),
+                           "tracker_likelihood": repr(st.LikelihoodOptions(**preset_likelihood(preset))),
+                           "features": repr(st.FeatureOptions())}}
 
     say("features")
     features, extractors = {}, {}
@@ -147,7 +152,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         row = {}
         for threads in (1, 2):
             fx = extractors[threads]
-            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(threads=threads))
+            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**preset_likelihood(preset), threads=threads))
             tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, outside, iterations = [], [], []

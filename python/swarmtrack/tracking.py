@@ -72,12 +72,15 @@ def frame_range(seq, frames):
 
 
 def initial_pose(seq, start):
-    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame."""
+    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame,
+    else one the sequence finds in that frame (a video project's global search)."""
     if start == 0 and seq.initial_pose is not None:
         return np.asarray(seq.initial_pose, dtype=float)
     gt = seq.ground_truth
     if gt is not None and gt.poses is not None:
         return np.asarray(gt.poses[start], dtype=float)
+    if seq.find_pose is not None:
+        return np.asarray(seq.find_pose(start), dtype=float)
     raise ValueError(f"sequence {seq.name!r}: no initial pose for frame {start} (need InitialPose.txt or "
                      "ground-truth poses)")
 
@@ -104,14 +107,15 @@ def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_o
     """What determines a run's result (thread count does not: results are identical for any). The options
     are the preset's resolved with the given ones on top, so a preset that changes is never read back from
     an old folder as if it were the same run."""
-    from swarmtrack.presets import preset_options
+    from swarmtrack.presets import preset_likelihood, preset_options
     start, stop = frame_range(seq, frames)
     algorithm = check_algorithm(algorithm)
     resolved = {**preset_options(preset, algorithm), **(options or {})}
+    likelihood = preset_likelihood(preset, likelihood_options)
     return {"dataset": dataset if dataset is not None else seq.name, "sequence": seq.name,
             "n_cameras": len(seq.cameras), "algorithm": algorithm, "seed": int(seed),
             "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(resolved),
-            "likelihood_options": _jsonable(likelihood_options or {}), "result_version": RESULT_VERSION}
+            "likelihood_options": _jsonable(likelihood), "result_version": RESULT_VERSION}
 
 
 def config_differences(old: dict, new: dict) -> list:
@@ -376,7 +380,7 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     if seq.motion_prior is None:
         raise ValueError(f"sequence {seq.name!r}: no motion prior (training data) to track with")
 
-    lik_opts = st.LikelihoodOptions(**{**(likelihood_options or {}), "threads": int(threads)})
+    lik_opts = st.LikelihoodOptions(**config["likelihood_options"], threads=int(threads))
     body = seq.body.with_self_intersection_tolerance(self_intersection_tolerance_mm) \
         if self_intersection_tolerance_mm else seq.body
     if periodic_dofs is not None:

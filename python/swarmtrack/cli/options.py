@@ -13,7 +13,7 @@ from pathlib import Path
 from swarmtrack.cli import UserError
 
 HUMANEVA_KEYS = ("subject", "action", "trial", "partition", "cameras")
-VIDEO_KEYS = ("scale", "shape", "initial_pose")
+VIDEO_KEYS = ("scale", "shape", "initial_pose", "person_masks")
 
 
 def load_toml(path, command, allowed) -> dict:
@@ -109,6 +109,29 @@ def tracker_options(items, algorithms) -> dict:
     return options
 
 
+def likelihood_options(items) -> dict:
+    """KEY=VALUE strings (or a TOML table) -> options of st.LikelihoodOptions, checked."""
+    import swarmtrack as st
+    options = dict(items) if isinstance(items, dict) else {}
+    if not isinstance(items, dict):
+        for item in items or []:
+            key, sep, value = str(item).partition("=")
+            if not sep or not key.strip():
+                raise UserError(f"--likelihood: expected KEY=VALUE, got {item!r}")
+            options[key.strip().replace("-", "_")] = parse_value(value)
+    if "threads" in options:
+        raise UserError("--likelihood threads: use --threads instead")
+    known = [k for k in sorted(st.LikelihoodOptions().to_dict()) if k != "threads"]
+    bad = [k for k in options if k not in known]
+    if bad:
+        raise UserError(f"--likelihood: {', '.join(bad)}: not a likelihood option (known: {', '.join(known)})")
+    try:
+        st.LikelihoodOptions(**options)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"--likelihood: {exc}") from None
+    return options
+
+
 def parse_frames(value):
     """--frames N (the first N) or START:STOP -> int or (start, stop)."""
     if value is None or isinstance(value, int):
@@ -155,6 +178,9 @@ def add_dataset_options(p):
                         "the subject's visual hull)")
     v.add_argument("--initial-pose", metavar="FILE",
                    help="InitialPose.txt for the first frame (default: a global search from the silhouettes)")
+    v.add_argument("--person-masks", action="store_true", default=None,
+                   help="add BlazePose's person masks to the foreground: they see a limb that never moves (needs "
+                        "`swarmtrack fetch-models`; docs/real-video.md says what they change)")
 
 
 def load_options(settings) -> dict:

@@ -75,6 +75,7 @@ class Sequence:
     read_into: Optional[Callable[[int, list, Optional[list]], None]] = None
     frame_files: Optional[Callable[[int], tuple]] = None
     feature_options: Optional[dict] = None       # FeatureOptions fields this source needs (default: the defaults)
+    find_pose: Optional[Callable[[int], np.ndarray]] = None  # a start pose for frame t found in the frames
 
     def __post_init__(self):
         if not self.cameras:
