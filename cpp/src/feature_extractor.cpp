@@ -78,26 +78,81 @@ void FeatureExtractor::extract(const std::vector<ImageView>& images, const std::
   obs.cameras.resize(images.size());
   // One task per camera: the maps of different cameras are independent.
   pool_->run(images.size(), [&](std::size_t begin, std::size_t end, int) {
-    for (std::size_t c = begin; c < end; ++c) {
-      const ImageView& im = images[c];
-      FeatureMaps& m = obs.cameras[c];
-      const std::size_t P = static_cast<std::size_t>(im.width) * im.height;
-      m.width = im.width, m.height = im.height;
-      m.silhouette.resize(P);
-      m.edge.resize(P);
-      if (masks[c])
-        mask_to_silhouette(masks[c], P, m.silhouette.data());
-      else
-        background_[c]->classify(im, m.silhouette.data());
-      thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
-      if (im.channels == 3) {
-        grey.resize(P);
-        rgb_to_grey(im, grey.data());
-      }
-      edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
-                        m.edge.data());
+    for (std::size_t c = begin; c < end; ++c) extract_camera(static_cast<int>(c), images[c], masks[c], obs.cameras[c]);
+  }, 1);
+}
+
+void FeatureExtractor::extract_camera(int c, const ImageView& im, const std::uint8_t* mask, FeatureMaps& m) const {
+  const std::size_t P = static_cast<std::size_t>(im.width) * im.height;
+  m.width = im.width, m.height = im.height;
+  m.silhouette.resize(P);
+  m.edge.resize(P);
+  if (!mask)
+    background_[c]->classify(im, m.silhouette.data());
+  else if (mask != m.silhouette.data())  // a mask already in the map is 0 / 255 (extract_files thresholds into it)
+    mask_to_silhouette(mask, P, m.silhouette.data());
+  thread_local std::vector<std::uint8_t> grey;  // per thread, kept; a grey image is used as it is
+  if (im.channels == 3) {
+    grey.resize(P);
+    rgb_to_grey(im, grey.data());
+  }
+  edge_distance_map(im.channels == 3 ? grey.data() : im.data, im.width, im.height, options_, m.silhouette.data(),
+                    m.edge.data());
+}
+
+int FeatureExtractor::extract_files(const std::vector<FrameFiles>& files, int mask_threshold, Observation& obs,
+                                    BmpRead* why) const {
+  require(static_cast<int>(files.size()) == cameras(), "extract_files: need one entry per camera");
+  require(mask_threshold >= 0 && mask_threshold <= 255, "extract_files: mask_threshold must be in 0..255");
+  for (int c = 0; c < cameras(); ++c) {
+    const FrameFiles& f = files[c];
+    require(f.width > 0 && f.height > 0, "extract_files: camera " + std::to_string(c) + ": no image size");
+    if (f.mask.empty()) {
+      require(background_[c] != nullptr, "extract_files: camera " + std::to_string(c) +
+                                             ": no background model and no foreground mask");
+      const BackgroundModel& bg = *background_[c];
+      require(bg.width() == f.width && bg.height() == f.height && bg.channels() == 1,
+              "extract_files: camera " + std::to_string(c) + ": image size or channels differ from its background frames");
+    }
+  }
+  std::lock_guard<std::mutex> lock(files_mutex_);
+  const std::size_t C = files.size();
+  obs.cameras.resize(C);
+  file_images_.resize(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    const std::size_t P = static_cast<std::size_t>(files[c].width) * files[c].height;
+    file_images_[c].resize(P);
+    obs.cameras[c].silhouette.resize(P);
+  }
+  // Files first, a task each: a camera's reads are a third of its work, so a thread that joins late (on
+  // two cores the loop's Python holds one just after a step) still finds some before the edge maps,
+  // which are the second batch, a task per camera.
+  std::vector<BmpRead> result(C, BmpRead::taken), mask_result(C, BmpRead::taken);
+  pool_->run(2 * C, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t c = i % C;
+      const FrameFiles& f = files[c];
+      if (i < C)
+        result[c] = read_grey_bmp(f.image, f.width, f.height, -1, file_images_[c].data());
+      else if (!f.mask.empty())
+        mask_result[c] = read_grey_bmp(f.mask, f.width, f.height, mask_threshold, obs.cameras[c].silhouette.data());
     }
   }, 1);
+  for (std::size_t c = 0; c < C; ++c)
+    if (result[c] == BmpRead::taken) result[c] = mask_result[c];
+  for (std::size_t c = 0; c < C; ++c)
+    if (result[c] != BmpRead::taken) {
+      if (why) *why = result[c];
+      return static_cast<int>(c);
+    }
+  pool_->run(C, [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const FrameFiles& f = files[c];
+      extract_camera(static_cast<int>(c), ImageView{file_images_[c].data(), f.width, f.height, 1},
+                     f.mask.empty() ? nullptr : obs.cameras[c].silhouette.data(), obs.cameras[c]);
+    }
+  }, 1);
+  return -1;
 }
 
 }  // namespace swarmtrack
