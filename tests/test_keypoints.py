@@ -6,6 +6,8 @@ import pytest
 
 from swarmtrack import keypoints as kp
 from swarmtrack import models
+from swarmtrack import pose_detector as pd
+from swarmtrack import triangulation as tri
 from swarmtrack.body import JOINT_NAMES
 from swarmtrack.reference.scene import look_at_camera
 
@@ -83,11 +85,11 @@ def test_joint_mapping_and_peer_distance(body):
 
 
 def test_anchors_roi_and_region_map():
-    assert kp._anchors().shape == (2254, 2)
-    cx, cy, size, angle = kp._roi([500, 900], [500, 500])        # upright: scale point above the hips
+    assert pd._anchors().shape == (2254, 2)
+    cx, cy, size, angle = pd._roi([500, 900], [500, 500])        # upright: scale point above the hips
     assert (cx, cy, angle) == (500, 900, 0) and size == pytest.approx(1000)
-    assert kp._roi([0, 0], [100, 0])[3] == pytest.approx(np.pi / 2)   # lying, head to the right
-    A = kp._roi_affine([500, 900, 1000, np.pi / 2], 256)
+    assert pd._roi([0, 0], [100, 0])[3] == pytest.approx(np.pi / 2)   # lying, head to the right
+    A = pd._roi_affine([500, 900, 1000, np.pi / 2], 256)
     centre, top = A @ [128, 128, 1], A @ [128, 0, 1]
     np.testing.assert_allclose(centre, [500, 900])
     np.testing.assert_allclose(top, [1000, 900])                      # the region's top points to the head
@@ -98,7 +100,7 @@ def test_weighted_nms_merges_overlapping_boxes():
     scores = np.array([0.9, 0.6, 0.7])
     keypoints = np.zeros((3, 4, 2))
     keypoints[1] += 1.0
-    out = kp._weighted_nms(boxes, scores, keypoints)
+    out = pd._weighted_nms(boxes, scores, keypoints)
     assert len(out) == 2 and out[0].score == 0.9
     np.testing.assert_allclose(out[0].box, [0.4, 0, 10.4, 10])
     np.testing.assert_allclose(out[0].keypoints, 0.4)
@@ -115,9 +117,9 @@ def test_subject_is_the_person_the_views_agree_on(cameras):
     candidates = [[_detection(c, subject)] for c in cameras]
     for v in (0, 1):                                  # the bystander seen in two views, first in the lists
         candidates[v].insert(0, _detection(cameras[v], bystander))
-    picks = kp._select_subject(cameras, candidates)
+    picks = pd._select_subject(cameras, candidates)
     assert all(p is candidates[v][-1] for v, p in enumerate(picks))
-    near = kp._select_subject(cameras, candidates, anchor=bystander)
+    near = pd._select_subject(cameras, candidates, anchor=bystander)
     assert near[0] is candidates[0][0] and near[2] is None
 
 
@@ -182,7 +184,7 @@ def test_networks_run_on_a_blank_image():
     assert det.detect(img) == []
     lm = det.landmarks(img, np.array([135, 240, 300, 0.0]))
     assert lm.uv.shape == (33, 2) and lm.confidence.shape == (33,) and lm.mask.shape == (256, 256)
-    assert lm.score < kp.MIN_PRESENCE
+    assert lm.score < pd.MIN_PRESENCE
 
 
 @needs_models
@@ -208,7 +210,7 @@ def test_heatmap_refinement_moves_confident_landmarks_to_the_peak():
     heatmap[..., 0] = 8 - ((cols - 20.0) ** 2 + (rows - 30.0) ** 2)       # landmark 0 peaks at column 20, row 30
     xy = np.full((39, 2), 100.0)
     xy[0] = [21 * 4 + 1, 29 * 4 + 3]                                     # the regression is a cell off
-    out = kp._refine_from_heatmap(xy, heatmap)
+    out = pd._refine_from_heatmap(xy, heatmap)
     # 4 crop pixels per heatmap cell; the 7 x 7 window around the start cuts the peak's tail a little.
     np.testing.assert_allclose(out[0], [80, 120], atol=0.5)
     np.testing.assert_array_equal(out[1:], xy[1:])                        # no confident heatmap: unchanged
@@ -220,7 +222,7 @@ def test_left_right_swaps_are_undone_by_the_views_majority(cameras):
     points = rng.uniform([-300, -300, 0], [300, 300, 1700], size=(T, 33, 3))
     uv = _project_all(cameras, points)                                  # (4, T, 33, 2)
     conf = np.full(uv.shape[:-1], 0.9)
-    (legs_l, legs_r), (arms_l, arms_r) = kp._side_groups()
+    (legs_l, legs_r), (arms_l, arms_r) = tri._side_groups()
     assert kp.LANDMARK_NAMES[legs_l[0]] == "left_hip" and kp.LANDMARK_NAMES[legs_r[0]] == "right_hip"
     assert len(arms_l) == 6 and len(legs_l) == 5
     bad = uv.copy()
