@@ -52,7 +52,10 @@ endif()
 # into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
-if(SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+# One variant only (the portable one) when the levels are not compared: the ThreadSanitizer build, whose
+# tests run threads, not levels, and compiles the kernels once instead of three times.
+option(SWARMTRACK_KERNEL_LEVELS "Compile the kernels once per x86-64 level (else once, portable)" ON)
+if(SWARMTRACK_KERNEL_LEVELS AND SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   foreach(level v2 v3 v4)
     add_library(swarmtrack_kernels_${level} OBJECT ${SWARMTRACK_KERNEL_SOURCES})
     target_include_directories(swarmtrack_kernels_${level} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
@@ -91,10 +94,21 @@ endif()
 if(SWARMTRACK_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
+  # Extra compile options of the test files only (the sanitizer builds pass -O0: the checks are the same
+  # and GCC compiles the instrumented test bodies about a third faster than at -O1).
+  set(SWARMTRACK_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the C++ test files")
   file(GLOB SWARMTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tests/*.cpp)
   add_executable(swarmtrack_tests ${SWARMTRACK_TEST_SOURCES})
-  target_link_libraries(swarmtrack_tests PRIVATE swarmtrack_core GTest::gtest_main)
-  target_include_directories(swarmtrack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+  # The tests that run threads (the Makefile's TSAN_TESTS), for the ThreadSanitizer build: only the files
+  # that hold them, so that build compiles less.
+  set(SWARMTRACK_THREAD_TEST_SOURCES cpp/tests/test_thread_pool.cpp cpp/tests/test_fast_paths_exact.cpp
+      cpp/tests/test_trackers.cpp cpp/tests/test_body_model.cpp cpp/tests/test_features_exact.cpp)
+  add_executable(swarmtrack_thread_tests EXCLUDE_FROM_ALL ${SWARMTRACK_THREAD_TEST_SOURCES})
+  foreach(t swarmtrack_tests swarmtrack_thread_tests)
+    target_link_libraries(${t} PRIVATE swarmtrack_core GTest::gtest_main)
+    target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+    target_compile_options(${t} PRIVATE ${SWARMTRACK_TEST_COMPILE_OPTIONS})
+  endforeach()
   include(GoogleTest)
   gtest_discover_tests(swarmtrack_tests DISCOVERY_TIMEOUT 60)
 endif()

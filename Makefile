@@ -34,9 +34,10 @@ cpp-test: install
 	ctest --test-dir $(PY_BUILD) --output-on-failure
 
 # The sanitizer builds: the core and the test binary only, at -O1 with line tables (-g1): about half the
-# compile time of -O2 -g, whose full debug information GCC builds twice for the largest kernels.
+# compile time of -O2 -g, whose full debug information GCC builds twice for the largest kernels. The
+# test files themselves at -O0: the same checks, a third less compile time for their instrumented bodies.
 SANITIZER_BUILD := -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-  -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF
+  -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_TEST_COMPILE_OPTIONS=-O0
 
 # Every C++ test under AddressSanitizer and UndefinedBehaviorSanitizer (all of them touch buffers or
 # integer arithmetic; their inputs are small), in one process.
@@ -47,13 +48,14 @@ test-sanitize: deps
 
 # The C++ tests that run threads (the pool, its shares and teams, the parallel searches and batches, the
 # extractor's pool) under ThreadSanitizer; without address-space randomisation, which TSan's memory
-# layout may not accept.
+# layout may not accept. Its binary (swarmtrack_thread_tests) holds only the test files these are in,
+# and the kernels once (portable): these tests compare thread counts, not kernel levels.
 TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:FusedSearch*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*
 test-tsan: deps
 	cmake -S . -B build-tsan $(SANITIZER_BUILD) -DCMAKE_CXX_FLAGS=-fsanitize=thread \
-	  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
-	cmake --build build-tsan -j $(JOBS) --target swarmtrack_tests
-	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_tests --gtest_filter='$(TSAN_TESTS)'
+	  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread -DSWARMTRACK_KERNEL_LEVELS=OFF
+	cmake --build build-tsan -j $(JOBS) --target swarmtrack_thread_tests
+	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_thread_tests --gtest_filter='$(TSAN_TESTS)'
 
 # One worker per core (pytest-xdist, in the test extra); a file's tests stay on one worker, so its
 # module fixtures (a compared report, a tracked sequence) are built once.
