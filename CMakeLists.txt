@@ -22,7 +22,7 @@ if(SWARMTRACK_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
   # GCC optimises UBSan's checks in the lane kinematics for 31 s at -O1, 5 s at -O0 (the sanitizers
   # check the same code either way).
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/kinematics.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/kinematics_kernels.cpp PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 
 # The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
@@ -46,10 +46,10 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
-# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles, the normals,
-# the searches' velocities, the features' pixel loops), compiled once per x86-64 level and chosen at run
-# time through one table (kernel_dispatch.cpp); -fno-trapping-math lets the compiler turn their selects
-# into vector blends and changes no result.
+# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles and lanes, the
+# self-intersection lanes, the normals, the searches' velocities, the features' pixel loops and edge-map
+# rows), compiled once per x86-64 level and chosen at run time through one table (kernel_dispatch.cpp);
+# -fno-trapping-math lets the compiler turn their selects into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
 # One variant only (the portable one) when the levels are not compared: the ThreadSanitizer build, whose
@@ -59,6 +59,7 @@ if(SWARMTRACK_KERNEL_LEVELS AND SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCES
   foreach(level v2 v3 v4)
     add_library(swarmtrack_kernels_${level} OBJECT ${SWARMTRACK_KERNEL_SOURCES})
     target_include_directories(swarmtrack_kernels_${level} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+    target_link_libraries(swarmtrack_kernels_${level} PRIVATE Eigen3::Eigen)  # the body model's lane kernels
     target_compile_options(swarmtrack_kernels_${level} PRIVATE ${SWARMTRACK_KERNEL_FLAGS} -march=x86-64-${level})
     target_compile_definitions(swarmtrack_kernels_${level} PRIVATE SWARMTRACK_ISA=isa_${level})
     target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_${level}>)
@@ -67,6 +68,7 @@ if(SWARMTRACK_KERNEL_LEVELS AND SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCES
 else()
   add_library(swarmtrack_kernels_portable OBJECT ${SWARMTRACK_KERNEL_SOURCES})
   target_include_directories(swarmtrack_kernels_portable PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+  target_link_libraries(swarmtrack_kernels_portable PRIVATE Eigen3::Eigen)
   target_compile_options(swarmtrack_kernels_portable PRIVATE ${SWARMTRACK_KERNEL_FLAGS})
   target_compile_definitions(swarmtrack_kernels_portable PRIVATE SWARMTRACK_ISA=isa_portable)
   target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_portable>)

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "body_model_internal.hpp"
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/kernel_dispatch.hpp"
 
 namespace swarmtrack {
 namespace {
@@ -183,29 +183,11 @@ BodyModel BodyModel::default_model() {
   return BodyModel(BodyShape::default_adult(), PoseParameters::default_limits());
 }
 
-namespace {
-#if SWARMTRACK_X86_DISPATCH
-// The 31 pairs of compares in four vectors, without a branch per parameter (a NaN fails both, as in the
-// loop below). The search calls this for every particle of every pass.
-SWARMTRACK_AVX512 bool within_limits_avx512(const double* q, const double* lower, const double* upper) {
-  __mmask8 outside = 0;
-  for (int k = 0; k < kDof; k += 8) {
-    const __mmask8 lanes = static_cast<__mmask8>(0xFFu >> std::max(0, k + 8 - kDof));
-    const __m512d x = _mm512_maskz_loadu_pd(lanes, q + k);
-    const __mmask8 above = _mm512_mask_cmp_pd_mask(lanes, x, _mm512_maskz_loadu_pd(lanes, lower + k), _CMP_GE_OQ);
-    outside |= lanes & ~_mm512_mask_cmp_pd_mask(above, x, _mm512_maskz_loadu_pd(lanes, upper + k), _CMP_LE_OQ);
-  }
-  return outside == 0;
-}
-#endif
-}  // namespace
-
 bool within_limits(const BodyModel& model, const double* q) {
   const PoseVector& lower = model.tested_lower();
   const PoseVector& upper = model.tested_upper();
-#if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) return within_limits_avx512(q, lower.data(), upper.data());
-#endif
+  // The vector test where the dispatched level has it (cpp/kernels/limit_kernels.cpp).
+  if (const auto vector_test = kernels::chosen().within_limits) return vector_test(q, lower.data(), upper.data());
   for (int d = 0; d < kDof; ++d)
     if (!(q[d] >= lower[d] && q[d] <= upper[d])) return false;
   return true;

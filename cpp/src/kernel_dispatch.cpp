@@ -1,5 +1,6 @@
 // Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports,
-// at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them.
+// at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them (the
+// explicit AVX-512 and AVX2 code included: kinematics, self-intersection and edge-map rows).
 #include "swarmtrack/kernel_dispatch.hpp"
 
 #include "swarmtrack/normals.hpp"
@@ -9,6 +10,7 @@
 namespace swarmtrack {
 
 static_assert(search_kernels::kDof == kDof, "the search kernels loop over the pose's parameters");
+static_assert(limit_kernels::kDof == kDof, "the limit test compares the pose's parameters");
 
 namespace kernels {
 
@@ -19,7 +21,10 @@ namespace kernels {
         search_kernels::isa::constricted_velocity, image_kernels::isa::rgb_to_grey_row,                    \
         image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
         background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
-        normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, level, name             \
+        normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms,                         \
+        limit_kernels::isa::within_limits, kinematics_kernels::isa::forward_kinematics8,                   \
+        self_intersection_kernels::isa::segment_distance_squared8,                                         \
+        self_intersection_kernels::isa::self_intersecting8, edge_row_kernels::isa::rows, level, name       \
   }
 
 Variant for_level(int level) {

@@ -1,11 +1,12 @@
 // Runtime CPU dispatch for the hot loops. One build runs on every x86-64 CPU and uses AVX2 or AVX-512
-// where the CPU has them, at most at the level SWARMTRACK_CPU_LEVEL allows (cpu_x86_level()). Loops the
-// compiler vectorises live in cpp/kernels/, compiled once per level and chosen through one table
-// (kernel_dispatch.hpp); explicit-intrinsics kernels elsewhere are compiled with SWARMTRACK_AVX512 or
-// SWARMTRACK_AVX2 and chosen with cpu_has_avx512() or cpu_has_avx2(), which the cap limits too. (GCC
-// target clones, which pick their variant from the CPU alone when the library loads, are no longer
-// used: the cap could not reach them.) Every variant gives bit-identical results: integer code is exact
-// and floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still matches.
+// where the CPU has them, at most at the level SWARMTRACK_CPU_LEVEL allows (cpu_x86_level()). The vector
+// code lives in cpp/kernels/, compiled once per level and chosen through one table (kernel_dispatch.hpp):
+// the loops the compiler vectorises and the explicit-intrinsics kernels alike (these check the level's
+// macros, e.g. __AVX512F__, at compile time; a level without them has a null entry). The likelihood's
+// sample sums (sample_sums.cpp) still pick their AVX-512 or AVX2 pass with cpu_has_avx512() or
+// cpu_has_avx2(), which the cap limits too. Every variant gives bit-identical results: integer code is
+// exact and floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still
+// matches.
 #pragma once
 
 #include <algorithm>
@@ -30,8 +31,8 @@
 
 namespace swarmtrack {
 
-// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the dispatched kernels use (cpp/kernels,
-// the features' AVX-512 and AVX2 rows, the body model's AVX-512 paths; 4 or unset: no cap),
+// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the dispatched kernels use (cpp/kernels
+// and the sample sums' passes; 4 or unset: no cap),
 // so a benchmark on an AVX-512 machine can time the AVX2 and SSE paths. Read once, at the first dispatch.
 inline int cpu_level_cap() {
 #if SWARMTRACK_X86_DISPATCH
