@@ -1,8 +1,16 @@
 """Shared fixtures: the default body, random poses and random cameras (all made here, nothing loaded)."""
-import numpy as np
-import pytest
+import os
 
-import swarmtrack as st
+# `make pytest` runs one pytest-xdist worker per core: each worker's C++ pool takes one thread by default,
+# else two workers' pools of all cores oversubscribe them and the searches' team barriers spin. (Tests of
+# thread counts pass them explicitly.)
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("SWARMTRACK_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import swarmtrack as st  # noqa: E402
 
 
 @pytest.fixture(scope="session")

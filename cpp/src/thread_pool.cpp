@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <limits>
 #include <map>
 
@@ -61,18 +62,28 @@ int ThreadPool::hardware_threads() {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
+int ThreadPool::default_threads() {
+  // Read once: pools of "all threads" made before and after a change would differ.
+  static const int n = [] {
+    const char* v = std::getenv("SWARMTRACK_THREADS");
+    const int t = v ? std::atoi(v) : 0;
+    return t > 0 ? t : hardware_threads();
+  }();
+  return n;
+}
+
 std::shared_ptr<ThreadPool> ThreadPool::shared(int threads) {
   static std::mutex mutex;
   static std::map<int, std::shared_ptr<ThreadPool>> pools;
-  if (threads <= 0) threads = hardware_threads();
+  if (threads <= 0) threads = default_threads();
   std::lock_guard<std::mutex> lock(mutex);
   auto& pool = pools[threads];
   if (!pool) pool = std::make_shared<ThreadPool>(threads);
   return pool;
 }
 
-ThreadPool::ThreadPool(int threads) : shares_(threads <= 0 ? hardware_threads() : threads) {
-  if (threads <= 0) threads = hardware_threads();
+ThreadPool::ThreadPool(int threads) : shares_(threads <= 0 ? default_threads() : threads) {
+  if (threads <= 0) threads = default_threads();
   team_.size_ = threads;
   for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { worker_loop(w); });
 }

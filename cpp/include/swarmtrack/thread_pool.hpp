@@ -58,7 +58,7 @@ class ThreadPool {
  public:
   using ChunkFn = std::function<void(std::size_t begin, std::size_t end, int worker)>;
 
-  // threads <= 0 means all hardware threads.
+  // threads <= 0 means default_threads() (all hardware threads unless SWARMTRACK_THREADS says otherwise).
   explicit ThreadPool(int threads = 0);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
@@ -108,6 +108,10 @@ class ThreadPool {
   void run_team(const TeamFn& fn);
 
   static int hardware_threads();
+  // What threads <= 0 means: SWARMTRACK_THREADS from the environment if it is a positive number (read
+  // once per process; e.g. 1 in each pytest-xdist worker, so the workers do not oversubscribe the
+  // cores), else hardware_threads().
+  static int default_threads();
   // The process's pool of this many threads (<= 0: all), created on first use. A tracking loop's
   // feature extraction, likelihood and search all take turns on it: with a pool each, the idle one's
   // spinning threads would compete for the cores with the busy one's. Never call run() from inside a
