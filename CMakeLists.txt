@@ -20,9 +20,11 @@ find_package(Threads REQUIRED)
 if(SWARMTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
-  # GCC optimises UBSan's checks in the lane kinematics for 31 s at -O1, 5 s at -O0 (the sanitizers
-  # check the same code either way).
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/kinematics_kernels.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  # GCC optimises UBSan's checks in the kinematics' always-inlined frame helpers for minutes at -O1
+  # (kinematics.cpp alone: 113 s on a busy machine), seconds at -O0; the sanitizers check the same code
+  # either way. Both the scalar and the lane kinematics.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/kinematics.cpp
+                              ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/kinematics_kernels.cpp PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 
 # The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
