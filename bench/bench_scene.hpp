@@ -2,6 +2,7 @@
 // strokes over a textured, cluttered background, with noisy background frames.
 #pragma once
 
+#include <Eigen/Geometry>  // cross()
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <random>

@@ -7,7 +7,7 @@
 
 #include <algorithm>
 
-#include <Eigen/Geometry>
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <string>
