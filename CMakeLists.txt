@@ -98,8 +98,8 @@ endif()
 if(SWARMTRACK_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  # Extra compile options of the test files only (the sanitizer builds pass -O0: the checks are the same
-  # and GCC compiles the instrumented test bodies about a third faster than at -O1).
+  # Extra compile options of the test files only (the sanitizer builds pass -Og, the Release test build
+  # -O1: the Makefile says why).
   set(SWARMTRACK_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the C++ test files")
   file(GLOB SWARMTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tests/*.cpp)
   add_executable(swarmtrack_tests ${SWARMTRACK_TEST_SOURCES})

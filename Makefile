@@ -36,9 +36,10 @@ cpp-test: install
 
 # The sanitizer builds: the core and the test binary only, at -O1 with line tables (-g1): about half the
 # compile time of -O2 -g, whose full debug information GCC builds twice for the largest kernels. The
-# test files themselves at -O0: the same checks, a third less compile time for their instrumented bodies.
+# test files themselves at -Og: under ASan/UBSan they compiled in 32.9 s CPU instead of 53.8 s at -O1 and
+# ran in 15.9 s instead of 15.3 s (at -O0: 35.4 s, but 25.3 s to run: the tests' own reference loops).
 SANITIZER_BUILD := -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-  -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_TEST_COMPILE_OPTIONS=-O0
+  -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_TEST_COMPILE_OPTIONS=-Og
 
 # Every C++ test under AddressSanitizer and UndefinedBehaviorSanitizer (all of them touch buffers or
 # integer arithmetic; their inputs are small), in one process.
