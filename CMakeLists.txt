@@ -21,10 +21,8 @@ if(SWARMTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
   # GCC optimises UBSan's checks in the kinematics' always-inlined frame helpers for minutes at -O1
-  # (kinematics.cpp alone: 113 s on a busy machine), seconds at -O0; the sanitizers check the same code
-  # either way. Both the scalar and the lane kinematics.
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/kinematics.cpp
-                              ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/kinematics_kernels.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  # (kinematics.cpp: 113 s on a busy machine), seconds at -O0; the sanitizers check the same code either way.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/kinematics.cpp PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 
 # The core: pure C++17 over Eigen, OpenCV and threads; linked by the module, the bench and the tests.
@@ -48,9 +46,8 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
-# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles and lanes, the
-# self-intersection lanes, the normals, the searches' velocities, the features' pixel loops and edge-map
-# rows), compiled once per x86-64 level and chosen at run time through one table (kernel_dispatch.cpp);
+# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles, the joint-limit
+# test, the normals, the searches' velocities, the features' pixel loops and edge-map rows), compiled once per x86-64 level and chosen at run time through one table (kernel_dispatch.cpp);
 # -fno-trapping-math lets the compiler turn their selects into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
@@ -61,7 +58,6 @@ if(SWARMTRACK_KERNEL_LEVELS AND SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCES
   foreach(level v2 v3 v4)
     add_library(swarmtrack_kernels_${level} OBJECT ${SWARMTRACK_KERNEL_SOURCES})
     target_include_directories(swarmtrack_kernels_${level} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-    target_link_libraries(swarmtrack_kernels_${level} PRIVATE Eigen3::Eigen)  # the body model's lane kernels
     target_compile_options(swarmtrack_kernels_${level} PRIVATE ${SWARMTRACK_KERNEL_FLAGS} -march=x86-64-${level})
     target_compile_definitions(swarmtrack_kernels_${level} PRIVATE SWARMTRACK_ISA=isa_${level})
     target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_${level}>)
@@ -70,7 +66,6 @@ if(SWARMTRACK_KERNEL_LEVELS AND SWARMTRACK_HAS_X86_64_V2 AND CMAKE_SYSTEM_PROCES
 else()
   add_library(swarmtrack_kernels_portable OBJECT ${SWARMTRACK_KERNEL_SOURCES})
   target_include_directories(swarmtrack_kernels_portable PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-  target_link_libraries(swarmtrack_kernels_portable PRIVATE Eigen3::Eigen)
   target_compile_options(swarmtrack_kernels_portable PRIVATE ${SWARMTRACK_KERNEL_FLAGS})
   target_compile_definitions(swarmtrack_kernels_portable PRIVATE SWARMTRACK_ISA=isa_portable)
   target_sources(swarmtrack_core PRIVATE $<TARGET_OBJECTS:swarmtrack_kernels_portable>)

@@ -6,6 +6,9 @@
 
 namespace swarmtrack {
 namespace edge_internal {
+// Internal linkage: the row kernels' TUs are compiled for AVX2 and AVX-512, and the linker must not pick
+// their copies of these functions for the baseline code of edge_map.cpp (nor the other way round).
+namespace {
 
 // BORDER_REFLECT_101's source of index i in [0, n).
 inline int reflect101(int i, int n) {
@@ -20,5 +23,6 @@ inline void reflect_ends(std::int16_t* s, std::int16_t* d, int w) {
   s[0] = s[left], d[0] = d[left], s[w + 1] = s[right], d[w + 1] = d[right];
 }
 
+}  // namespace
 }  // namespace edge_internal
 }  // namespace swarmtrack

@@ -1,6 +1,6 @@
 // Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports,
 // at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them (the
-// explicit AVX-512 and AVX2 code included: kinematics, self-intersection and edge-map rows).
+// explicit AVX-512 and AVX2 limit test and edge-map rows included).
 #include "swarmtrack/kernel_dispatch.hpp"
 
 #include "swarmtrack/normals.hpp"
@@ -22,9 +22,7 @@ namespace kernels {
         image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
         background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
         normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms,                         \
-        limit_kernels::isa::within_limits, kinematics_kernels::isa::forward_kinematics8,                   \
-        self_intersection_kernels::isa::segment_distance_squared8,                                         \
-        self_intersection_kernels::isa::self_intersecting8, edge_row_kernels::isa::rows, level, name       \
+        limit_kernels::isa::within_limits, edge_row_kernels::isa::rows, level, name                         \
   }
 
 Variant for_level(int level) {

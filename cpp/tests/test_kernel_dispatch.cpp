@@ -112,80 +112,44 @@ TEST(KernelDispatch, EveryLevelGivesTheSameBits) {
 }
 
 // The explicit-intrinsics kernels of the table: present at the levels that have their instructions, and
-// where present, the scalar code's bits (the public functions run the chosen level's, so this calls the
-// table's entries of every level directly).
-TEST(KernelDispatch, LaneKernelsGiveTheScalarBitsAtEveryLevel) {
+// where present, the portable code's answers (the public functions run the chosen level's, so this calls
+// the table's entries of every level directly; the edge rows: test_features_exact.cpp, per level).
+TEST(KernelDispatch, ExplicitKernelsAtTheirLevelsGiveThePortableAnswers) {
 #ifdef SWARMTRACK_KERNELS_PER_LEVEL
-  EXPECT_EQ(kernels::for_level(2).forward_kinematics8, nullptr);
+  EXPECT_EQ(kernels::for_level(2).within_limits, nullptr);
   EXPECT_EQ(kernels::for_level(2).edge_rows.edge, nullptr);
-  EXPECT_EQ(kernels::for_level(3).self_intersecting8, nullptr);
+  EXPECT_EQ(kernels::for_level(3).within_limits, nullptr);
   EXPECT_NE(kernels::for_level(3).edge_rows.vblur, nullptr);  // AVX2 rows
-  for (const auto* f : {reinterpret_cast<const void*>(kernels::for_level(4).within_limits),
-                        reinterpret_cast<const void*>(kernels::for_level(4).forward_kinematics8),
-                        reinterpret_cast<const void*>(kernels::for_level(4).segment_distance_squared8),
-                        reinterpret_cast<const void*>(kernels::for_level(4).self_intersecting8),
-                        reinterpret_cast<const void*>(kernels::for_level(4).edge_rows.hblur)})
-    EXPECT_NE(f, nullptr);
+  EXPECT_NE(kernels::for_level(4).within_limits, nullptr);
+  EXPECT_NE(kernels::for_level(4).edge_rows.hblur, nullptr);  // AVX-512 rows
 #endif
   const BodyModel m = BodyModel::default_model();
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unit(0, 1);
-  // Poses across (and a little beyond) the limits: some self-intersect, some are outside.
+  // Poses across and a little beyond the limits, and one NaN: some inside, some outside.
   std::vector<PoseVector> poses(64);
   for (auto& q : poses)
     for (int d = 0; d < kDof; ++d) {
       const double lo = m.pose_parameters().lower[d], hi = m.pose_parameters().upper[d];
-      q[d] = d >= 3 && d < 6 ? 2000 * unit(rng) - 1000 : lo + (hi - lo) * (1.2 * unit(rng) - 0.1);
+      q[d] = lo + (hi - lo) * (1.02 * unit(rng) - 0.01);
     }
-  std::vector<Workspace> scalar(poses.size());
-  bool scalar_hit[64];
-  int hits = 0;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    forward_kinematics(m, poses[i].data(), scalar[i]);
-    hits += scalar_hit[i] = self_intersecting(m, scalar[i]);
+  poses[5][7] = std::nan("");
+  int inside = 0;
+  for (const auto& q : poses) {
+    bool ok = true;
+    for (int d = 0; d < kDof; ++d) ok = ok && q[d] >= m.tested_lower()[d] && q[d] <= m.tested_upper()[d];
+    inside += ok;
   }
-  ASSERT_GT(hits, 0);
-  ASSERT_LT(hits, 64);
+  ASSERT_GT(inside, 0);
+  ASSERT_LT(inside, 64);
   for (int level : runnable_levels()) {
     const kernels::Variant k = kernels::for_level(level);
-    for (std::size_t i = 0; k.within_limits && i < poses.size(); ++i)
-      EXPECT_EQ(k.within_limits(poses[i].data(), m.tested_lower().data(), m.tested_upper().data()),
-                within_limits(m, poses[i].data()))
+    for (std::size_t i = 0; k.within_limits && i < poses.size(); ++i) {
+      bool ok = true;
+      for (int d = 0; d < kDof; ++d)
+        ok = ok && poses[i][d] >= m.tested_lower()[d] && poses[i][d] <= m.tested_upper()[d];
+      EXPECT_EQ(k.within_limits(poses[i].data(), m.tested_lower().data(), m.tested_upper().data()), ok)
           << "level " << level << " pose " << i;
-    for (int count = 1; k.forward_kinematics8 && count <= kPoseLanes; ++count) {
-      const double* q[kPoseLanes];
-      for (int p = 0; p < count; ++p) q[p] = poses[count * 3 + p].data();
-      Workspace ws[kPoseLanes];
-      k.forward_kinematics8(m, q, count, ws);
-      for (int p = 0; p < count; ++p)
-        EXPECT_EQ(std::memcmp(&ws[p], &scalar[count * 3 + p], sizeof(Workspace)), 0) << "level " << level;
-    }
-    for (int count = 1; k.self_intersecting8 && count <= kPoseLanes; ++count)
-      for (std::size_t b = 0; b + count <= poses.size(); b += count) {
-        bool out[kPoseLanes];
-        k.self_intersecting8(m, scalar.data() + b, count, out);
-        for (int p = 0; p < count; ++p) EXPECT_EQ(out[p], scalar_hit[b + p]) << "level " << level << " pose " << b + p;
-      }
-    if (k.segment_distance_squared8) {
-      // Segments of limbs of the workspaces above, and degenerate ones (a point, parallel axes).
-      double c[4][3][kPoseLanes];
-      for (int l = 0; l < kPoseLanes; ++l)
-        for (int e = 0; e < 4; ++e)
-          for (int r = 0; r < 3; ++r)
-            c[e][r][l] = l == 0 && e == 1 ? c[0][r][0] : scalar[l].joints[(3 * e + l) % kJoints][r];
-      const double* ends[4][3];
-      for (int e = 0; e < 4; ++e)
-        for (int r = 0; r < 3; ++r) ends[e][r] = c[e][r];
-      double d2[kPoseLanes], s[kPoseLanes], t[kPoseLanes];
-      k.segment_distance_squared8(ends[0], ends[1], ends[2], ends[3], d2, s, t);
-      for (int l = 0; l < kPoseLanes; ++l) {
-        double s1, t1;
-        const auto at = [&](int e) { return Eigen::Vector3d(c[e][0][l], c[e][1][l], c[e][2][l]); };
-        const double want = segment_distance_squared(at(0), at(1), at(2), at(3), s1, t1);
-        EXPECT_EQ(std::memcmp(&d2[l], &want, sizeof want), 0) << "level " << level << " lane " << l;
-        EXPECT_EQ(s[l], s1);
-        EXPECT_EQ(t[l], t1);
-      }
     }
   }
 }
@@ -201,50 +165,28 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
   const kernels::Variant l = kernels::for_level(c.level);
   EXPECT_STREQ(c.name, l.name);
   EXPECT_STREQ(outline::kernel_level(), l.name);
-  const void* const chosen_fns[] = {reinterpret_cast<const void*>(c.outline),
-                                    reinterpret_cast<const void*>(c.columns),
-                                    reinterpret_cast<const void*>(c.grid_lines),
-                                    reinterpret_cast<const void*>(c.list_camera),
-                                    reinterpret_cast<const void*>(c.cos_sin),
-                                    reinterpret_cast<const void*>(c.clamp_and_move),
-                                    reinterpret_cast<const void*>(c.eq4_velocity),
-                                    reinterpret_cast<const void*>(c.constricted_velocity),
-                                    reinterpret_cast<const void*>(c.rgb_to_grey_row),
-                                    reinterpret_cast<const void*>(c.mask_to_silhouette),
-                                    reinterpret_cast<const void*>(c.claimed_values),
-                                    reinterpret_cast<const void*>(c.classify_grey),
-                                    reinterpret_cast<const void*>(c.classify_float),
-                                    reinterpret_cast<const void*>(c.philox_normals),
-                                    reinterpret_cast<const void*>(c.philox_uniforms),
-                                    reinterpret_cast<const void*>(c.within_limits),
-                                    reinterpret_cast<const void*>(c.forward_kinematics8),
-                                    reinterpret_cast<const void*>(c.segment_distance_squared8),
-                                    reinterpret_cast<const void*>(c.self_intersecting8),
-                                    reinterpret_cast<const void*>(c.edge_rows.edge),
-                                    reinterpret_cast<const void*>(c.edge_rows.hblur),
-                                    reinterpret_cast<const void*>(c.edge_rows.vblur)};
-  const void* const level_fns[] = {reinterpret_cast<const void*>(l.outline),
-                                   reinterpret_cast<const void*>(l.columns),
-                                   reinterpret_cast<const void*>(l.grid_lines),
-                                   reinterpret_cast<const void*>(l.list_camera),
-                                   reinterpret_cast<const void*>(l.cos_sin),
-                                   reinterpret_cast<const void*>(l.clamp_and_move),
-                                   reinterpret_cast<const void*>(l.eq4_velocity),
-                                   reinterpret_cast<const void*>(l.constricted_velocity),
-                                   reinterpret_cast<const void*>(l.rgb_to_grey_row),
-                                   reinterpret_cast<const void*>(l.mask_to_silhouette),
-                                   reinterpret_cast<const void*>(l.claimed_values),
-                                   reinterpret_cast<const void*>(l.classify_grey),
-                                   reinterpret_cast<const void*>(l.classify_float),
-                                   reinterpret_cast<const void*>(l.philox_normals),
-                                   reinterpret_cast<const void*>(l.philox_uniforms),
-                                   reinterpret_cast<const void*>(l.within_limits),
-                                   reinterpret_cast<const void*>(l.forward_kinematics8),
-                                   reinterpret_cast<const void*>(l.segment_distance_squared8),
-                                   reinterpret_cast<const void*>(l.self_intersecting8),
-                                   reinterpret_cast<const void*>(l.edge_rows.edge),
-                                   reinterpret_cast<const void*>(l.edge_rows.hblur),
-                                   reinterpret_cast<const void*>(l.edge_rows.vblur)};
+  const void* const chosen_fns[] = {
+      reinterpret_cast<const void*>(c.outline),         reinterpret_cast<const void*>(c.columns),
+      reinterpret_cast<const void*>(c.grid_lines),      reinterpret_cast<const void*>(c.list_camera),
+      reinterpret_cast<const void*>(c.cos_sin),         reinterpret_cast<const void*>(c.clamp_and_move),
+      reinterpret_cast<const void*>(c.eq4_velocity),    reinterpret_cast<const void*>(c.constricted_velocity),
+      reinterpret_cast<const void*>(c.rgb_to_grey_row), reinterpret_cast<const void*>(c.mask_to_silhouette),
+      reinterpret_cast<const void*>(c.claimed_values),  reinterpret_cast<const void*>(c.classify_grey),
+      reinterpret_cast<const void*>(c.classify_float),  reinterpret_cast<const void*>(c.philox_normals),
+      reinterpret_cast<const void*>(c.philox_uniforms), reinterpret_cast<const void*>(c.within_limits),
+      reinterpret_cast<const void*>(c.edge_rows.edge),  reinterpret_cast<const void*>(c.edge_rows.hblur),
+      reinterpret_cast<const void*>(c.edge_rows.vblur)};
+  const void* const level_fns[] = {
+      reinterpret_cast<const void*>(l.outline),         reinterpret_cast<const void*>(l.columns),
+      reinterpret_cast<const void*>(l.grid_lines),      reinterpret_cast<const void*>(l.list_camera),
+      reinterpret_cast<const void*>(l.cos_sin),         reinterpret_cast<const void*>(l.clamp_and_move),
+      reinterpret_cast<const void*>(l.eq4_velocity),    reinterpret_cast<const void*>(l.constricted_velocity),
+      reinterpret_cast<const void*>(l.rgb_to_grey_row), reinterpret_cast<const void*>(l.mask_to_silhouette),
+      reinterpret_cast<const void*>(l.claimed_values),  reinterpret_cast<const void*>(l.classify_grey),
+      reinterpret_cast<const void*>(l.classify_float),  reinterpret_cast<const void*>(l.philox_normals),
+      reinterpret_cast<const void*>(l.philox_uniforms), reinterpret_cast<const void*>(l.within_limits),
+      reinterpret_cast<const void*>(l.edge_rows.edge),  reinterpret_cast<const void*>(l.edge_rows.hblur),
+      reinterpret_cast<const void*>(l.edge_rows.vblur)};
   for (std::size_t i = 0; i < std::size(chosen_fns); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
   // The dispatched entry points give the table's results.
   constexpr int D = search_kernels::kDof;

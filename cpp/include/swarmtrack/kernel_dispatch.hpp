@@ -11,12 +11,10 @@
 #include "swarmtrack/background_kernels.hpp"
 #include "swarmtrack/edge_row_kernels.hpp"
 #include "swarmtrack/image_kernels.hpp"
-#include "swarmtrack/kinematics_kernels.hpp"
 #include "swarmtrack/limit_kernels.hpp"
 #include "swarmtrack/normal_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/search_kernels.hpp"
-#include "swarmtrack/self_intersection_kernels.hpp"
 
 namespace swarmtrack::kernels {
 
@@ -42,9 +40,6 @@ struct Variant {
                           double*);
   // The explicit-SIMD kernels a level may lack (null there: the callers run their scalar code).
   limit_kernels::WithinLimits within_limits;                           // x86-64-v4 only
-  kinematics_kernels::Lanes forward_kinematics8;                       // x86-64-v4 only
-  self_intersection_kernels::SegmentLanes segment_distance_squared8;   // x86-64-v4 only
-  self_intersection_kernels::PoseLanes self_intersecting8;             // x86-64-v4 only
   edge_row_kernels::Rows edge_rows;                                    // x86-64-v4 (AVX-512), v3 (AVX2)
   int level;         // 2, 3, 4 (x86-64-v2 .. v4), or 0 for the portable build of other CPUs
   const char* name;  // "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable"

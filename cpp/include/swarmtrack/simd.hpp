@@ -2,9 +2,12 @@
 // where the CPU has them, at most at the level SWARMTRACK_CPU_LEVEL allows (cpu_x86_level()). The vector
 // code lives in cpp/kernels/, compiled once per level and chosen through one table (kernel_dispatch.hpp):
 // the loops the compiler vectorises and the explicit-intrinsics kernels alike (these check the level's
-// macros, e.g. __AVX512F__, at compile time; a level without them has a null entry). The likelihood's
-// sample sums (sample_sums.cpp) still pick their AVX-512 or AVX2 pass with cpu_has_avx512() or
-// cpu_has_avx2(), which the cap limits too. Every variant gives bit-identical results: integer code is
+// macros, e.g. __AVX512F__, at compile time; a level without them has a null entry). Code that needs
+// Eigen or the body model stays out of those per-level files (the linker may keep any TU's copy of an
+// inline or template function, so one compiled for AVX-512 could run on a CPU without it): the body
+// model's lanes (kinematics.cpp, self_intersection.cpp) and the likelihood's sample sums
+// (sample_sums.cpp) still pick their AVX-512 or AVX2 code with cpu_has_avx512() or cpu_has_avx2(),
+// which the cap limits too. Every variant gives bit-identical results: integer code is
 // exact and floating point is never contracted to FMA (-ffp-contract=off), so the NumPy reference still
 // matches.
 #pragma once
@@ -31,8 +34,8 @@
 
 namespace swarmtrack {
 
-// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the dispatched kernels use (cpp/kernels
-// and the sample sums' passes; 4 or unset: no cap),
+// SWARMTRACK_CPU_LEVEL=1..4 in the environment caps the level the dispatched kernels use (cpp/kernels,
+// the body model's AVX-512 lanes and the sample sums' passes; 4 or unset: no cap),
 // so a benchmark on an AVX-512 machine can time the AVX2 and SSE paths. Read once, at the first dispatch.
 inline int cpu_level_cap() {
 #if SWARMTRACK_X86_DISPATCH
