@@ -1,5 +1,6 @@
 // Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports,
-// at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them.
+// at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them (the
+// explicit AVX-512 and AVX2 limit test and edge-map rows included).
 #include "swarmtrack/kernel_dispatch.hpp"
 
 #include "swarmtrack/normals.hpp"
@@ -9,6 +10,7 @@
 namespace swarmtrack {
 
 static_assert(search_kernels::kDof == kDof, "the search kernels loop over the pose's parameters");
+static_assert(limit_kernels::kDof == kDof, "the limit test compares the pose's parameters");
 
 namespace kernels {
 
@@ -20,7 +22,7 @@ namespace kernels {
         image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
         background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
         normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, coverage::isa::covered,  \
-        level, name                                                                                        \
+        limit_kernels::isa::within_limits, edge_row_kernels::isa::rows, level, name                         \
   }
 
 Variant for_level(int level) {

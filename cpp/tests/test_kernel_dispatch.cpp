@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "swarmtrack/body_model.hpp"
 #include "swarmtrack/kernel_dispatch.hpp"
 #include "swarmtrack/normals.hpp"
 #include "swarmtrack/simd.hpp"
@@ -110,6 +111,49 @@ TEST(KernelDispatch, EveryLevelGivesTheSameBits) {
   }
 }
 
+// The explicit-intrinsics kernels of the table: present at the levels that have their instructions, and
+// where present, the portable code's answers (the public functions run the chosen level's, so this calls
+// the table's entries of every level directly; the edge rows: test_features_exact.cpp, per level).
+TEST(KernelDispatch, ExplicitKernelsAtTheirLevelsGiveThePortableAnswers) {
+#ifdef SWARMTRACK_KERNELS_PER_LEVEL
+  EXPECT_EQ(kernels::for_level(2).within_limits, nullptr);
+  EXPECT_EQ(kernels::for_level(2).edge_rows.edge, nullptr);
+  EXPECT_EQ(kernels::for_level(3).within_limits, nullptr);
+  EXPECT_NE(kernels::for_level(3).edge_rows.vblur, nullptr);  // AVX2 rows
+  EXPECT_NE(kernels::for_level(4).within_limits, nullptr);
+  EXPECT_NE(kernels::for_level(4).edge_rows.hblur, nullptr);  // AVX-512 rows
+#endif
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  // Poses across and a little beyond the limits, and one NaN: some inside, some outside.
+  std::vector<PoseVector> poses(64);
+  for (auto& q : poses)
+    for (int d = 0; d < kDof; ++d) {
+      const double lo = m.pose_parameters().lower[d], hi = m.pose_parameters().upper[d];
+      q[d] = lo + (hi - lo) * (1.02 * unit(rng) - 0.01);
+    }
+  poses[5][7] = std::nan("");
+  int inside = 0;
+  for (const auto& q : poses) {
+    bool ok = true;
+    for (int d = 0; d < kDof; ++d) ok = ok && q[d] >= m.tested_lower()[d] && q[d] <= m.tested_upper()[d];
+    inside += ok;
+  }
+  ASSERT_GT(inside, 0);
+  ASSERT_LT(inside, 64);
+  for (int level : runnable_levels()) {
+    const kernels::Variant k = kernels::for_level(level);
+    for (std::size_t i = 0; k.within_limits && i < poses.size(); ++i) {
+      bool ok = true;
+      for (int d = 0; d < kDof; ++d)
+        ok = ok && poses[i][d] >= m.tested_lower()[d] && poses[i][d] <= m.tested_upper()[d];
+      EXPECT_EQ(k.within_limits(poses[i].data(), m.tested_lower().data(), m.tested_upper().data()), ok)
+          << "level " << level << " pose " << i;
+    }
+  }
+}
+
 // Under whatever cap this process runs (the test below runs it again under each), every kernel of the
 // dispatch table is the capped level's, and the dispatched functions are those of the table.
 TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
@@ -129,7 +173,9 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
       reinterpret_cast<const void*>(c.rgb_to_grey_row), reinterpret_cast<const void*>(c.mask_to_silhouette),
       reinterpret_cast<const void*>(c.claimed_values),  reinterpret_cast<const void*>(c.classify_grey),
       reinterpret_cast<const void*>(c.classify_float),  reinterpret_cast<const void*>(c.philox_normals),
-      reinterpret_cast<const void*>(c.philox_uniforms)};
+      reinterpret_cast<const void*>(c.philox_uniforms), reinterpret_cast<const void*>(c.within_limits),
+      reinterpret_cast<const void*>(c.edge_rows.edge),  reinterpret_cast<const void*>(c.edge_rows.hblur),
+      reinterpret_cast<const void*>(c.edge_rows.vblur)};
   const void* const level_fns[] = {
       reinterpret_cast<const void*>(l.outline),         reinterpret_cast<const void*>(l.columns),
       reinterpret_cast<const void*>(l.grid_lines),      reinterpret_cast<const void*>(l.list_camera),
@@ -138,7 +184,9 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
       reinterpret_cast<const void*>(l.rgb_to_grey_row), reinterpret_cast<const void*>(l.mask_to_silhouette),
       reinterpret_cast<const void*>(l.claimed_values),  reinterpret_cast<const void*>(l.classify_grey),
       reinterpret_cast<const void*>(l.classify_float),  reinterpret_cast<const void*>(l.philox_normals),
-      reinterpret_cast<const void*>(l.philox_uniforms)};
+      reinterpret_cast<const void*>(l.philox_uniforms), reinterpret_cast<const void*>(l.within_limits),
+      reinterpret_cast<const void*>(l.edge_rows.edge),  reinterpret_cast<const void*>(l.edge_rows.hblur),
+      reinterpret_cast<const void*>(l.edge_rows.vblur)};
   for (std::size_t i = 0; i < std::size(chosen_fns); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
   // The dispatched entry points give the table's results.
   constexpr int D = search_kernels::kDof;

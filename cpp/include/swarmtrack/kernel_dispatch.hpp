@@ -10,7 +10,9 @@
 #include "swarmtrack/angle_kernels.hpp"
 #include "swarmtrack/background_kernels.hpp"
 #include "swarmtrack/coverage_kernels.hpp"
+#include "swarmtrack/edge_row_kernels.hpp"
 #include "swarmtrack/image_kernels.hpp"
+#include "swarmtrack/limit_kernels.hpp"
 #include "swarmtrack/normal_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/search_kernels.hpp"
@@ -38,6 +40,9 @@ struct Variant {
   void (*philox_uniforms)(std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t, int,
                           double*);
   int (*covered)(const outline::Lanes&, int, const coverage::Points&);
+  // The explicit-SIMD kernels a level may lack (null there: the callers run their scalar code).
+  limit_kernels::WithinLimits within_limits;                           // x86-64-v4 only
+  edge_row_kernels::Rows edge_rows;                                    // x86-64-v4 (AVX-512), v3 (AVX2)
   int level;         // 2, 3, 4 (x86-64-v2 .. v4), or 0 for the portable build of other CPUs
   const char* name;  // "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable"
 };
