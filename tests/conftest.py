@@ -18,6 +18,22 @@ def body():
     return st.BodyModel.default()
 
 
+def tracker_scene(body):
+    """A small 3-view scene for the tracker cross-checks: the scene, its observation and feature maps, a
+    prior, and a start pose 3 cm off the true one (so that a search has something to find)."""
+    from swarmtrack.reference.scene import Scene
+    scene = Scene(body, seed=4, n_cameras=3, width=240, height=180, n_background=4)
+    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
+    for c, bg in enumerate(scene.backgrounds):
+        fx.learn_background(c, bg)
+    obs = fx.extract(scene.images)
+    maps = [obs.edge_map(c) for c in range(3)], [obs.silhouette_map(c) for c in range(3)]
+    prior = st.datasets.MotionPrior(np.maximum(body.motion_std * 2, 1e-3), body.motion_std)
+    start = scene.pose.copy()
+    start[3] += 30
+    return dict(scene=scene, obs=obs, maps=maps, prior=prior, start=start)
+
+
 def random_poses(body, n, rng, spread=1.0):
     """Poses scattered around the standing pose, clipped into the joint limits."""
     q = body.default_pose() + spread * rng.normal(size=(n, 31)) * np.maximum(body.motion_std, 1e-3) * 6

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import tracker_scene
 from swarmtrack.body import BodyModel
 from swarmtrack.evaluation import pose_differences
 from swarmtrack.reference import periodic as P
 from swarmtrack.reference import trackers as ref
 from swarmtrack.reference.likelihood import log_likelihood
-from swarmtrack.reference.scene import Scene
 
 TURN = 2 * np.pi
 TOL = 1e-7   # as in test_trackers_reference: the same random numbers, float64 rounding apart
@@ -89,16 +89,7 @@ def test_pose_differences_go_the_short_way_on_periodic_dofs(body):
 
 @pytest.fixture(scope="module")
 def setup(body):
-    scene = Scene(body, seed=4, n_cameras=3, width=240, height=180, n_background=4)
-    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
-    for c, bg in enumerate(scene.backgrounds):
-        fx.learn_background(c, bg)
-    obs = fx.extract(scene.images)
-    maps = [obs.edge_map(c) for c in range(3)], [obs.silhouette_map(c) for c in range(3)]
-    prior = st.datasets.MotionPrior(np.maximum(body.motion_std * 2, 1e-3), body.motion_std)
-    start = scene.pose.copy()
-    start[3] += 30
-    return dict(scene=scene, obs=obs, maps=maps, prior=prior, start=start)
+    return tracker_scene(body)
 
 
 def _written_a_turn_apart(pose, n, dofs=(2,)):

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 import swarmtrack as st
+from conftest import tracker_scene
 from swarmtrack.reference import trackers as ref
 from swarmtrack.reference.likelihood import log_likelihood
-from swarmtrack.reference.scene import Scene
 
 
 def test_philox_known_answers():
@@ -34,18 +34,9 @@ def test_normals_agree_to_the_bit():
 
 @pytest.fixture(scope="module")
 def setup(body):
-    scene = Scene(body, seed=4, n_cameras=3, width=240, height=180, n_background=4)
-    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
-    for c, bg in enumerate(scene.backgrounds):
-        fx.learn_background(c, bg)
-    obs = fx.extract(scene.images)
-    maps = [obs.edge_map(c) for c in range(3)], [obs.silhouette_map(c) for c in range(3)]
-    prior = st.datasets.MotionPrior(np.maximum(body.motion_std * 2, 1e-3), body.motion_std)
-    lik = st.Likelihood(body, scene.cameras)
-    start = scene.pose.copy()
-    start[3] += 30  # start 3 cm off so that the search has something to find
-    return dict(scene=scene, obs=obs, maps=maps, prior=prior, lik=lik, start=start,
-                loglik=lambda q: log_likelihood(q, body, scene.cameras, *maps), valid=body.is_valid)
+    s = tracker_scene(body)
+    return dict(s, lik=st.Likelihood(body, s["scene"].cameras), valid=body.is_valid,
+                loglik=lambda q: log_likelihood(q, body, s["scene"].cameras, *s["maps"]))
 
 
 # Tolerance: the two sides share every random number (to the bit) and decision; they differ only by

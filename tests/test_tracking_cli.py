@@ -154,6 +154,10 @@ def test_cli_bad_input_is_one_line_exit_2(capsys, tmp_path):
     assert "not a recognised" in _one_line_error(capsys, ["track", str(empty), "-a", "pf", "--out", out])
     assert "unknown algorithm" in _one_line_error(capsys, ["track", SPEC, "-a", "pso", "--out", out])
     assert "bogus" in _one_line_error(capsys, ["track", SPEC, "-a", "pf", "--out", out, "--option", "bogus=1"])
+    assert "not a likelihood option" in _one_line_error(capsys, ["track", SPEC, "-a", "pf", "--out", out,
+                                                                 "--likelihood", "bogus=1"])
+    assert "foreground_weight must be" in _one_line_error(capsys, ["track", SPEC, "-a", "pf", "--out", out,
+                                                                   "--likelihood", "foreground_weight=-1"])
     assert "--out" in _one_line_error(capsys, ["track", SPEC, "-a", "pf"])
     assert "HumanEva" in _one_line_error(capsys, ["track", SPEC, "-a", "pf", "--out", out, "--subject", "S1"])
     assert "unknown algorithm" in _one_line_error(capsys, ["compare", SPEC, "--algorithms", "pf,nope", "--out", out])
@@ -177,6 +181,12 @@ def test_cli_track_config_file_and_refused_resume(capsys, tmp_path):
     assert "another configuration" in _one_line_error(capsys, ["track", SPEC, "--out", str(out), "--config", str(cfg),
                                                                 "--budget", "90"])
     assert (out / "result.json").read_bytes() == before
+    # Likelihood options go on top of the preset's and into the configuration.
+    out3 = tmp_path / "r3"
+    assert main(["track", SPEC, "--out", str(out3), "--config", str(cfg), "--likelihood", "foreground_points=8",
+                 "--no-plots"]) == 0
+    assert json.loads((out3 / "result.json").read_text())["config"]["likelihood_options"] == \
+        {"foreground_weight": 0.5, "foreground_points": 8}
     cfg.write_text("budgett = 3\n")
     assert "unknown setting" in _one_line_error(capsys, ["track", SPEC, "--out", str(out), "--config", str(cfg)])
     cfg.write_text("budget = \n")

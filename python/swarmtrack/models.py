@@ -107,6 +107,16 @@ def fetch_models(folder=None, wheel=None, quiet=False) -> dict:
         return extract_models(wheels[0], folder)
 
 
+def frame_source(frames, n_frames, what):
+    """(t -> list over views of images, frame count) for a network run over a sequence: frames is a callable
+    t -> images (n_frames then needed), e.g. a Sequence's `images`, or a sequence of such lists."""
+    if callable(frames):
+        if n_frames is None:
+            raise ValueError(f"{what}: n_frames is needed when frames is a function")
+        return frames, n_frames
+    return (lambda t: frames[t]), len(frames) if n_frames is None else n_frames
+
+
 def backend() -> str:
     """'litert' when ai-edge-litert is installed, else 'opencv'."""
     try:

@@ -271,12 +271,7 @@ def detect_keypoints(frames, cameras, n_frames=None, detector=None, folder=None,
     view, in the images' pixels. keep_masks: keep the person segmentation (64 KB per view-frame) for
     swarmtrack.segmentation; without it crop_masks and affines are None.
     """
-    if callable(frames):
-        if n_frames is None:
-            raise ValueError("detect_keypoints: n_frames is needed when frames is a function")
-        get = frames
-    else:
-        get, n_frames = (lambda t: frames[t]), len(frames) if n_frames is None else n_frames
+    get, n_frames = models.frame_source(frames, n_frames, "detect_keypoints")
     V = len(cameras)
     det = detector or PoseDetector(folder, threads, runtime)
     uv = np.full((V, n_frames, N_LANDMARKS, 2), np.nan)

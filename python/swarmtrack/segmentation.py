@@ -118,12 +118,7 @@ class SelfieSegmenter:
 def selfie_masks(frames, cameras, n_frames=None, threshold=0.5, folder=None, threads=2, runtime=None,
                  progress=None) -> PersonMasks:
     """Selfie-segmentation masks of every view and frame (frames as for keypoints.detect_keypoints)."""
-    if callable(frames):
-        if n_frames is None:
-            raise ValueError("selfie_masks: n_frames is needed when frames is a function")
-        get = frames
-    else:
-        get, n_frames = (lambda t: frames[t]), len(frames) if n_frames is None else n_frames
+    get, n_frames = models.frame_source(frames, n_frames, "selfie_masks")
     seg = SelfieSegmenter(folder, threads, runtime)
     V = len(cameras)
     crops = np.zeros((V, n_frames, SIZE, SIZE), np.uint8)

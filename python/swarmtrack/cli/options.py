@@ -78,18 +78,23 @@ def parse_value(text):
     return text
 
 
+def key_values(items, flag) -> dict:
+    """Repeated KEY=VALUE strings of option flag (or a TOML table, as it is) -> {key: parsed value}."""
+    if isinstance(items, dict):
+        return dict(items)
+    options = {}
+    for item in items or []:
+        key, sep, value = str(item).partition("=")
+        if not sep or not key.strip():
+            raise UserError(f"{flag}: expected KEY=VALUE, got {item!r}")
+        options[key.strip().replace("-", "_")] = parse_value(value)
+    return options
+
+
 def tracker_options(items, algorithms) -> dict:
     """KEY=VALUE strings (or a TOML table) -> options checked against every chosen strategy's options class."""
     from swarmtrack.trackers import ALGORITHMS as CLASSES
-    if isinstance(items, dict):
-        options = dict(items)
-    else:
-        options = {}
-        for item in items or []:
-            key, sep, value = str(item).partition("=")
-            if not sep or not key.strip():
-                raise UserError(f"--option: expected KEY=VALUE, got {item!r}")
-            options[key.strip().replace("-", "_")] = parse_value(value)
+    options = key_values(items, "--option")
     for reserved in ("seed", "budget"):
         if reserved in options:
             raise UserError(f"--option {reserved}: use --{reserved} instead")
@@ -112,13 +117,7 @@ def tracker_options(items, algorithms) -> dict:
 def likelihood_options(items) -> dict:
     """KEY=VALUE strings (or a TOML table) -> options of st.LikelihoodOptions, checked."""
     import swarmtrack as st
-    options = dict(items) if isinstance(items, dict) else {}
-    if not isinstance(items, dict):
-        for item in items or []:
-            key, sep, value = str(item).partition("=")
-            if not sep or not key.strip():
-                raise UserError(f"--likelihood: expected KEY=VALUE, got {item!r}")
-            options[key.strip().replace("-", "_")] = parse_value(value)
+    options = key_values(items, "--likelihood")
     if "threads" in options:
         raise UserError("--likelihood threads: use --threads instead")
     known = [k for k in sorted(st.LikelihoodOptions().to_dict()) if k != "threads"]
