@@ -30,17 +30,10 @@ ForegroundPoints foreground_points(const FeatureMaps& maps, double grid_px, int 
   for (std::size_t i = 0; i < n; ++i) kept[i] = i * all / n;  // every (all / n)-th in raster order
   ForegroundPoints p;
   p.n = static_cast<int>(n);
-  const std::size_t groups = (n + coverage::kGroup - 1) / coverage::kGroup;
-  for (std::size_t g = 0; g < groups; ++g) {
-    float box[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
-    for (std::size_t k = 0; k < static_cast<std::size_t>(coverage::kGroup); ++k) {
-      const std::size_t at = kept[std::min(g * coverage::kGroup + k, n - 1)];  // padding repeats the last point
-      const float u = static_cast<float>(us[at]), v = static_cast<float>(vs[at]);
-      p.u.push_back(u), p.v.push_back(v);
-      box[0] = std::min(box[0], u), box[1] = std::max(box[1], u);
-      box[2] = std::min(box[2], v), box[3] = std::max(box[3], v);
-    }
-    p.box.insert(p.box.end(), box, box + 4);
+  const std::size_t lanes = (n + coverage::kGroup - 1) / coverage::kGroup * coverage::kGroup;
+  for (std::size_t k = 0; k < lanes; ++k) {
+    const std::size_t at = kept[std::min(k, n - 1)];  // padding repeats the last point
+    p.u.push_back(static_cast<float>(us[at])), p.v.push_back(static_cast<float>(vs[at]));
   }
   return p;
 }

@@ -105,17 +105,10 @@ TEST(Kernels, CoverageCountsAreTheSameOnEveryLevel) {
     const int base = outline::kLimbLanes * (trial % outline::kCamerasPerCall);
     const int n = 1 + trial % 40;
     const int groups = (n + coverage::kGroup - 1) / coverage::kGroup;
-    std::vector<float> u(groups * coverage::kGroup), v(u.size()), box;
+    std::vector<float> u(groups * coverage::kGroup), v(u.size());
     for (int k = 0; k < n; ++k) u[k] = std::floor(pixel(rng)), v[k] = std::floor(pixel(rng));
     for (std::size_t k = n; k < u.size(); ++k) u[k] = u[n - 1], v[k] = v[n - 1];
-    for (int g = 0; g < groups; ++g) {
-      float b[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
-      for (int k = g * coverage::kGroup; k < (g + 1) * coverage::kGroup; ++k)
-        b[0] = std::min(b[0], u[k]), b[1] = std::max(b[1], u[k]), b[2] = std::min(b[2], v[k]),
-        b[3] = std::max(b[3], v[k]);
-      box.insert(box.end(), b, b + 4);
-    }
-    const coverage::Points points{n, groups, u.data(), v.data(), box.data()};
+    const coverage::Points points{n, groups, u.data(), v.data()};
     int expected = 0;
     for (int k = 0; k < n; ++k) {
       bool in = false;
@@ -123,17 +116,15 @@ TEST(Kernels, CoverageCountsAreTheSameOnEveryLevel) {
         if (L.ok[l] == 0) continue;
         const float qu[4] = {L.u[0][0][l], L.u[1][0][l], L.u[1][1][l], L.u[0][1][l]};
         const float qv[4] = {L.v[0][0][l], L.v[1][0][l], L.v[1][1][l], L.v[0][1][l]};
-        bool pos = true, neg = true;
+        float area = 0;  // twice the signed area, edge by edge
+        for (int i = 0; i < 4; ++i) area = area + (qu[i] * qv[(i + 1) & 3] - qu[(i + 1) & 3] * qv[i]);
+        const float sign = area < 0 ? -1.0f : 1.0f;
+        bool all = true;
         for (int i = 0; i < 4; ++i) {
           const int j = (i + 1) & 3;
-          const float cross = (qu[j] - qu[i]) * (v[k] - qv[i]) - (qv[j] - qv[i]) * (u[k] - qu[i]);
-          pos &= cross > 0, neg &= cross < 0;
+          all &= (sign * (qu[j] - qu[i])) * (v[k] - qv[i]) - (sign * (qv[j] - qv[i])) * (u[k] - qu[i]) > 0;
         }
-        const bool in_box = u[k] >= std::min(std::min(qu[0], qu[1]), std::min(qu[2], qu[3])) &&
-                            u[k] <= std::max(std::max(qu[0], qu[1]), std::max(qu[2], qu[3])) &&
-                            v[k] >= std::min(std::min(qv[0], qv[1]), std::min(qv[2], qv[3])) &&
-                            v[k] <= std::max(std::max(qv[0], qv[1]), std::max(qv[2], qv[3]));
-        in |= in_box && (pos || neg);
+        in |= all;
       }
       expected += in;
     }

@@ -21,8 +21,8 @@ struct FeatureMaps;
 // One camera's points, laid out for coverage::covered.
 struct ForegroundPoints {
   int n = 0;
-  std::vector<float> u, v, box;
-  coverage::Points view() const { return {n, static_cast<int>(box.size() / 4), u.data(), v.data(), box.data()}; }
+  std::vector<float> u, v;
+  coverage::Points view() const { return {n, static_cast<int>(u.size() / coverage::kGroup), u.data(), v.data()}; }
 };
 
 ForegroundPoints foreground_points(const FeatureMaps& maps, double grid_px, int max_points);

@@ -167,14 +167,17 @@ def _uncovered_share(quads, ok, u, v):
     covered = np.zeros((n, len(u)), dtype=bool)
     for limb in range(quads.shape[1]):
         q = quads[:, limb]                                   # (n, 4, 2)
-        lo, hi = q.min(axis=1), q.max(axis=1)                # (n, 2)
-        box = (u >= lo[:, :1]) & (u <= hi[:, :1]) & (v >= lo[:, 1:]) & (v <= hi[:, 1:])
-        positive = negative = box
+        area = np.zeros(n, dtype=np.float32)                 # twice the signed area, edge by edge
+        for i in range(4):
+            j = (i + 1) % 4
+            area = area + (q[:, i, 0] * q[:, j, 1] - q[:, j, 0] * q[:, i, 1])
+        sign = np.where(area < 0, np.float32(-1), np.float32(1))[:, None]
+        inside = ok[:, limb, None] & np.ones(len(u), dtype=bool)
         for i in range(4):
             p, d = q[:, i, :, None], q[:, (i + 1) % 4, :, None] - q[:, i, :, None]
-            cross = d[:, 0] * (v - p[:, 1]) - d[:, 1] * (u - p[:, 0])
-            positive, negative = positive & (cross > 0), negative & (cross < 0)
-        covered |= ok[:, limb, None] & (positive | negative)
+            cross = (sign * d[:, 0]) * (v - p[:, 1]) - (sign * d[:, 1]) * (u - p[:, 0])
+            inside &= cross > 0
+        covered |= inside
     return 1.0 - covered.mean(axis=1)
 
 

@@ -1,0 +1,96 @@
+"""Each tracker's frames/s in the installed swarmtrack against another build of swarmtrack, side by side in one run.
+
+    python bench/speed_side_by_side.py --baseline /path/to/other/checkout/python [--rounds 4] [--json out.json]
+
+The baseline is a `python/` folder of another checkout whose compiled module `swarmtrack/_core*.so` sits
+inside it (build it with CMake, Release, and copy the module there). The two builds run
+`swarmtrack.benchmark.run` (its tracker part: the default setting, each tracker's median frame over
+`--frames` frames, features included, on 1 and 2 threads) in turn, `--rounds` times, each in a fresh
+process, so that a change in the machine's load moves both; the figures are the medians over the rounds,
+and the ratio is this checkout's over the baseline's. Each build runs with its own defaults (its preset
+"default" where it has presets).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+TRACKERS = ("pf", "apf", "psopf", "apsopf")
+
+# Runs inside the build under test: only the keyword arguments that build's benchmark knows.
+_CHILD = """
+import inspect, json, sys
+import swarmtrack
+from swarmtrack import benchmark
+wanted = dict(repeats=3, frames=int(sys.argv[1]), numpy_poses=20, with_binary=False, end_to_end_frames=0)
+known = inspect.signature(benchmark.run).parameters
+result = benchmark.run(**{k: v for k, v in wanted.items() if k in known})
+json.dump({"module": swarmtrack._core.__file__, "trackers": result["trackers"]}, sys.stdout)
+"""
+
+# An editable install of swarmtrack redirects every `import swarmtrack` to its own checkout; this drops
+# that redirect in the child so that PYTHONPATH decides which build is imported.
+_NO_EDITABLE_REDIRECT = (
+    "import sys\n"
+    "sys.meta_path[:] = [f for f in sys.meta_path if type(f).__name__ != 'ScikitBuildRedirectingFinder']\n")
+
+
+def run_build(python_dir: Path | None, frames: int, site: Path) -> dict:
+    """One benchmark run of the baseline in python_dir, or (None) of the swarmtrack this Python imports."""
+    env = dict(os.environ)
+    if python_dir is not None:
+        env["PYTHONPATH"] = f"{site}{os.pathsep}{python_dir}"
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(frames)], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"speed_side_by_side: the build in {python_dir or 'this checkout'} failed:\n"
+                         f"{out.stderr.strip()}")
+    result = json.loads(out.stdout)
+    if python_dir is not None and not Path(result["module"]).resolve().is_relative_to(python_dir.resolve()):
+        raise SystemExit(f"speed_side_by_side: --baseline {python_dir} imported {result['module']}, not its own "
+                         "module; copy the compiled swarmtrack/_core*.so into that folder")
+    return result["trackers"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--baseline", required=True, type=Path,
+                    help="the other build's python/ folder, holding swarmtrack/ with its compiled _core module")
+    ap.add_argument("--rounds", type=int, default=4, help="alternations of the two builds (default 4)")
+    ap.add_argument("--frames", type=int, default=40, help="frames per tracker timing (default 40)")
+    ap.add_argument("--json", type=Path, help="write the per-round figures and the medians here")
+    args = ap.parse_args(argv)
+    if not list((args.baseline / "swarmtrack").glob("_core*.so")):
+        ap.error(f"--baseline {args.baseline}: no swarmtrack/_core*.so in it; build that checkout with CMake "
+                 "and copy the module into its python/swarmtrack/")
+    builds = {"baseline": args.baseline, "this": None}  # this: the installed swarmtrack (`make install`)
+    rounds = {name: [] for name in builds}
+    with tempfile.TemporaryDirectory() as site:
+        (Path(site) / "sitecustomize.py").write_text(_NO_EDITABLE_REDIRECT)
+        for r in range(args.rounds):
+            for name, folder in builds.items():
+                rounds[name].append(run_build(folder, args.frames, Path(site)))
+                print(f"round {r + 1}/{args.rounds}: {name} done", file=sys.stderr)
+    table = {}
+    print("| tracker | threads | baseline frames/s | this frames/s | this / baseline |")
+    print("|---|---:|---:|---:|---:|")
+    for t in TRACKERS:
+        for threads in (1, 2):
+            key = f"fps_threads_{threads}"
+            old = float(np.median([x[t][key] for x in rounds["baseline"]]))
+            new = float(np.median([x[t][key] for x in rounds["this"]]))
+            table[f"{t}_threads_{threads}"] = {"baseline": old, "this": new, "ratio": new / old}
+            print(f"| {t.upper()} | {threads} | {old:.0f} | {new:.0f} | {new / old:.3f} |")
+    if args.json:
+        args.json.write_text(json.dumps({"baseline": str(args.baseline), "rounds": rounds, "medians": table}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
