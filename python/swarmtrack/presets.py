@@ -13,9 +13,8 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   output, where the APF's particles spread about 28 mm), so two rules keep it apart longer: crossover of
   body parts at rate 0.8 after each move (a particle tries another particle's best legs, arms or torso)
   and a ring topology (each particle is drawn to the best of its 2 neighbours on either side, not to the
-  swarm's best); APSOPF with 3 neighbours on either side and its velocity clamped at half the learned
-  maximum step rather than a third (it explores longer; the same change for PSOPF helped its walks and
-  hurt its jump);
+  swarm's best); and the velocity clamped at half the learned maximum step rather than a third, APSOPF
+  also with 3 neighbours on either side (both explore longer; 3 neighbours did not help PSOPF);
 - PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
   hurt on the built-in demo walk).
 - the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
@@ -27,14 +26,14 @@ step, survival rate 0.5, APSOPF's early stop, and the paper's likelihood (Eq. 1-
 from __future__ import annotations
 
 _POSITION = {"dynamics": "first_order_position"}
-_KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2}
+_KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2, "clamp_fraction": 0.5}
 
 PRESETS = {
     "default": {
         "pf": {},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
         "psopf": {**_POSITION, **_KEEP_APART},
-        "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3, "clamp_fraction": 0.5},
+        "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3},
     },
     "paper": {"pf": {}, "apf": {}, "psopf": {}, "apsopf": {}},
 }
