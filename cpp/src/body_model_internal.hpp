@@ -17,5 +17,10 @@ constexpr double kPi = 3.14159265358979323846;
 // for eight (forward kinematics: 2000 against 660 cycles a pose, self-intersection 580 against 210).
 constexpr int kMinLanes = 3;
 
+// The model's constants as the 8-pose kernels take them (BodyModel builds them once): kinematics.cpp and
+// self_intersection.cpp, which hold the scalar code whose operations the lanes repeat.
+kinematics_kernels::Model kinematics_lanes(const BodyShape& shape);
+self_intersection_kernels::Model self_intersection_lanes(const BodyModel& model);
+
 }  // namespace body_internal
 }  // namespace swarmtrack

@@ -177,6 +177,8 @@ BodyModel::BodyModel(const BodyShape& shape, const PoseParameters& params, doubl
   for (int a = 0; a < kLimbs; ++a)
     for (int b = a + 1; b < kLimbs; ++b)
       if (!adjacent_[a][b]) tested_pairs_.emplace_back(a, b);
+  kinematics_lanes_ = body_internal::kinematics_lanes(shape_);
+  self_intersection_lanes_ = body_internal::self_intersection_lanes(*this);
 }
 
 BodyModel BodyModel::default_model() {

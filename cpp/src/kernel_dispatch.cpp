@@ -1,6 +1,7 @@
 // Picks the kernels (cpp/kernels) compiled for the best instruction-set level the running CPU supports,
 // at most SWARMTRACK_CPU_LEVEL: one table for every per-level kernel, so one level for all of them (the
-// explicit AVX-512 and AVX2 limit test and edge-map rows included).
+// explicit AVX-512 and AVX2 kernels included: the limit test, the edge-map rows, the sample sums and the
+// body model's 8-pose lanes).
 #include "swarmtrack/kernel_dispatch.hpp"
 
 #include "swarmtrack/normals.hpp"
@@ -11,6 +12,9 @@ namespace swarmtrack {
 
 static_assert(search_kernels::kDof == kDof, "the search kernels loop over the pose's parameters");
 static_assert(limit_kernels::kDof == kDof, "the limit test compares the pose's parameters");
+static_assert(kinematics_kernels::kDof == kDof && kinematics_kernels::kLengths == kLengths,
+              "the kinematics' lanes read the pose's parameters and the shape's lengths");
+static_assert(self_intersection_kernels::kLimbs == kLimbs, "the self-intersection lanes test the limbs");
 
 namespace kernels {
 
@@ -22,7 +26,8 @@ namespace kernels {
         image_kernels::isa::mask_to_silhouette, background_kernels::isa::claimed_values,                   \
         background_kernels::isa::classify_grey, background_kernels::isa::classify_float,                   \
         normal_kernels::isa::philox_normals, normal_kernels::isa::philox_uniforms, coverage::isa::covered,  \
-        limit_kernels::isa::within_limits, edge_row_kernels::isa::rows, level, name                         \
+        limit_kernels::isa::within_limits, edge_row_kernels::isa::rows, sample_sum_kernels::isa::sums,      \
+        kinematics_kernels::isa::forward_kinematics, self_intersection_kernels::isa::lanes, level, name     \
   }
 
 Variant for_level(int level) {

@@ -1,12 +1,13 @@
-// The self-intersection test of the hard prior: segment distances and the limb pair test, scalar and
-// eight poses in AVX-512 lanes.
+// The self-intersection test of the hard prior: segment distances and the limb pair test (and eight poses
+// at once through the per-level kernel, cpp/kernels/self_intersection_kernels.cpp).
 #include "swarmtrack/body_model.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "body_model_internal.hpp"
-#include "swarmtrack/simd.hpp"
+#include "swarmtrack/kernel_dispatch.hpp"
 
 namespace swarmtrack {
 namespace {
@@ -14,6 +15,10 @@ namespace {
 using Eigen::Vector3d;
 using body_internal::along_z;
 using body_internal::kMinLanes;
+
+static_assert(sizeof(Workspace) == self_intersection_kernels::kWorkspaceDoubles * sizeof(double),
+              "the kernels read a Workspace as a plain array of doubles");
+static_assert(self_intersection_kernels::kMaxPairs >= kLimbs * (kLimbs - 1) / 2, "room for every tested pair");
 
 }  // namespace
 
@@ -87,73 +92,25 @@ bool self_intersecting(const BodyModel& model, const Workspace& ws) {
   return false;
 }
 
-namespace {
-#if SWARMTRACK_X86_DISPATCH
-// model.inner_radius(limb, t) in the lanes: the same operations.
-[[gnu::always_inline]] SWARMTRACK_AVX512 inline __m512d inner_radius8(const BodyModel& model, int limb, __m512d t) {
-  const LimbShape& l = model.shape().limbs[limb];
-  return _mm512_mul_pd(_mm512_set1_pd(std::min(l.x_scale, l.y_scale)),
-                       _mm512_add_pd(_mm512_set1_pd(l.bottom_radius), _mm512_mul_pd(t, _mm512_set1_pd(l.top_radius - l.bottom_radius))));
+self_intersection_kernels::Model body_internal::self_intersection_lanes(const BodyModel& model) {
+  self_intersection_kernels::Model m{};
+  for (int l = 0; l < kLimbs; ++l) {
+    const LimbShape& shape = model.shape().limbs[l];
+    m.cone_length[l] = model.cone_length(l), m.box_growth[l] = box_growth(model, l);
+    // inner_radius's factors, so the lanes do its operations.
+    m.radius_scale[l] = std::min(shape.x_scale, shape.y_scale);
+    m.bottom_radius[l] = shape.bottom_radius, m.radius_slope[l] = shape.top_radius - shape.bottom_radius;
+  }
+  m.tolerance = model.self_intersection_tolerance();
+  m.pairs = static_cast<int>(model.tested_pairs().size());
+  for (int k = 0; k < m.pairs; ++k) std::tie(m.pair_a[k], m.pair_b[k]) = model.tested_pairs()[k];
+  return m;
 }
-[[gnu::always_inline]] SWARMTRACK_AVX512 inline __m512d dot8(const __m512d* a, const __m512d* b) {
-  return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(a[0], b[0]), _mm512_mul_pd(a[1], b[1])), _mm512_mul_pd(a[2], b[2]));
-}
-// std::clamp(x, 0, 1): x itself unless below 0 or above 1 (NaN stays NaN, -0 stays -0).
-[[gnu::always_inline]] SWARMTRACK_AVX512 inline __m512d clamp_unit8(__m512d x) {
-  x = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(x, _mm512_setzero_pd(), _CMP_LT_OQ), x, _mm512_setzero_pd());
-  return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(_mm512_set1_pd(1.0), x, _CMP_LT_OQ), x, _mm512_set1_pd(1.0));
-}
-// segment_distance_squared of eight segment pairs, one per lane (p0[k]: coordinate k of each lane's
-// p0): every branch computed, each lane keeping its own branch's values, by the same operations in the
-// same order (Eigen's dot and squaredNorm sum left to right), so the same bits.
-SWARMTRACK_AVX512 inline __m512d segment_distance_squared8(const __m512d* p0, const __m512d* p1, const __m512d* q0,
-                                                           const __m512d* q1, __m512d& s, __m512d& t) {
-  __m512d u[3], v[3], w[3];
-  for (int k = 0; k < 3; ++k) u[k] = _mm512_sub_pd(p1[k], p0[k]), v[k] = _mm512_sub_pd(q1[k], q0[k]), w[k] = _mm512_sub_pd(p0[k], q0[k]);
-  const __m512d a = dot8(u, u), b = dot8(u, v), c = dot8(v, v), d = dot8(u, w), e = dot8(v, w);
-  const __m512d denom = _mm512_sub_pd(_mm512_mul_pd(a, c), _mm512_mul_pd(b, b));
-  const __m512d eps = _mm512_set1_pd(1e-12), zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
-  const __mmask8 a_small = _mm512_cmp_pd_mask(a, eps, _CMP_LE_OQ), c_small = _mm512_cmp_pd_mask(c, eps, _CMP_LE_OQ);
-  const __m512d s_at_t0 = clamp_unit8(_mm512_div_pd(_mm512_sub_pd(zero, d), a));  // clamp(-d / a)
-  // Both long: the lines' closest point (s = 0 when parallel), then t, then clamped in turn.
-  const __mmask8 skew = _mm512_cmp_pd_mask(denom, _mm512_mul_pd(_mm512_mul_pd(eps, a), c), _CMP_GT_OQ);
-  __m512d sl = _mm512_maskz_mov_pd(skew, clamp_unit8(_mm512_div_pd(_mm512_sub_pd(_mm512_mul_pd(b, e), _mm512_mul_pd(c, d)), denom)));
-  __m512d tl = _mm512_div_pd(_mm512_add_pd(_mm512_mul_pd(b, sl), e), c);
-  const __mmask8 below = _mm512_cmp_pd_mask(tl, zero, _CMP_LT_OQ);
-  const __mmask8 above = static_cast<__mmask8>(~below & _mm512_cmp_pd_mask(tl, one, _CMP_GT_OQ));
-  sl = _mm512_mask_blend_pd(below, sl, s_at_t0);
-  sl = _mm512_mask_blend_pd(above, sl, clamp_unit8(_mm512_div_pd(_mm512_sub_pd(b, d), a)));
-  tl = _mm512_mask_blend_pd(below, tl, zero);
-  tl = _mm512_mask_blend_pd(above, tl, one);
-  // a short: s = 0, t = clamp(e / c); c short: t = 0, s = clamp(-d / a); both: s = t = 0.
-  const __mmask8 only_a = static_cast<__mmask8>(a_small & ~c_small), only_c = static_cast<__mmask8>(c_small & ~a_small);
-  const __mmask8 both = static_cast<__mmask8>(a_small & c_small);
-  s = _mm512_mask_blend_pd(static_cast<__mmask8>(a_small), sl, zero);
-  s = _mm512_mask_blend_pd(only_c, s, s_at_t0);
-  t = _mm512_mask_blend_pd(only_a, tl, clamp_unit8(_mm512_div_pd(e, c)));
-  t = _mm512_mask_blend_pd(static_cast<__mmask8>(only_c | both), t, zero);
-  __m512d r[3];
-  for (int k = 0; k < 3; ++k) r[k] = _mm512_sub_pd(_mm512_add_pd(w[k], _mm512_mul_pd(s, u[k])), _mm512_mul_pd(t, v[k]));
-  return dot8(r, r);
-}
-
-SWARMTRACK_AVX512 void segment_distance_squared_avx512(const double* const* p0, const double* const* p1,
-                                                       const double* const* q0, const double* const* q1, double* d2,
-                                                       double* s, double* t) {
-  __m512d P0[3], P1[3], Q0[3], Q1[3], S, T;
-  for (int k = 0; k < 3; ++k)
-    P0[k] = _mm512_loadu_pd(p0[k]), P1[k] = _mm512_loadu_pd(p1[k]), Q0[k] = _mm512_loadu_pd(q0[k]), Q1[k] = _mm512_loadu_pd(q1[k]);
-  _mm512_storeu_pd(d2, segment_distance_squared8(P0, P1, Q0, Q1, S, T));
-  _mm512_storeu_pd(s, S), _mm512_storeu_pd(t, T);
-}
-#endif
-}  // namespace
 
 void segment_distance_squared_lanes(const double* const* p0, const double* const* p1, const double* const* q0,
                                     const double* const* q1, double* d2, double* s, double* t) {
-#if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) return segment_distance_squared_avx512(p0, p1, q0, q1, d2, s, t);
-#endif
+  // The lanes of the dispatched level (cpp/kernels/self_intersection_kernels.cpp; x86-64-v4 only).
+  if (const auto lanes = kernels::chosen().self_intersection.segment_distance) return lanes(p0, p1, q0, q1, d2, s, t);
   for (int l = 0; l < kPoseLanes; ++l) {
     const Vector3d P0(p0[0][l], p0[1][l], p0[2][l]), P1(p1[0][l], p1[1][l], p1[2][l]);
     const Vector3d Q0(q0[0][l], q0[1][l], q0[2][l]), Q1(q1[0][l], q1[1][l], q1[2][l]);
@@ -161,57 +118,17 @@ void segment_distance_squared_lanes(const double* const* p0, const double* const
   }
 }
 
-namespace {
-#if SWARMTRACK_X86_DISPATCH
-// self_intersecting for eight workspaces at once: the boxes of every pose in the lanes of a vector (the
-// same operations as above: the same boxes to the bit), then for each pair whose boxes overlap in some
-// lane, limbs_touch in the lanes (the same operations again).
-SWARMTRACK_AVX512 void self_intersecting_avx512(const BodyModel& model, const Workspace* ws, int count, bool* out) {
-  const __mmask8 poses = static_cast<__mmask8>((1u << count) - 1);
-  constexpr long kStride = sizeof(Workspace) / sizeof(double);
-  const __m512i stride = _mm512_setr_epi64(0, kStride, 2 * kStride, 3 * kStride, 4 * kStride, 5 * kStride, 6 * kStride, 7 * kStride);
-  __m512d origin[kLimbs][3], end[kLimbs][3], lo[kLimbs][3], hi[kLimbs][3];
-  for (int l = 0; l < kLimbs; ++l) {
-    // The limb's z axis and origin (its doubles 6 to 11: R column-major, then t), a pose per lane.
-    __m512d axis[6];
-    const double* first = reinterpret_cast<const double*>(ws) + l * 12 + 6;
-    for (int k = 0; k < 6; ++k) axis[k] = _mm512_mask_i64gather_pd(_mm512_setzero_pd(), poses, stride, first + k, 8);
-    const __m512d length = _mm512_set1_pd(model.cone_length(l)), grow = _mm512_set1_pd(box_growth(model, l));
-    for (int r = 0; r < 3; ++r) {
-      const __m512d t = origin[l][r] = axis[3 + r], e = end[l][r] = _mm512_add_pd(t, _mm512_mul_pd(length, axis[r]));  // along_z
-      // min_pd(e, t) is std::min(t, e), as Eigen's cwiseMin, also for NaN and signed zeros; so for max.
-      lo[l][r] = _mm512_sub_pd(_mm512_min_pd(e, t), grow), hi[l][r] = _mm512_add_pd(_mm512_max_pd(e, t), grow);
-    }
-  }
-  __mmask8 found = 0;
-  for (const auto& [i, j] : model.tested_pairs()) {
-    __mmask8 overlap = static_cast<__mmask8>(poses & ~found);
-    for (int r : {2, 0, 1})  // not (lo > hi), as the scalar test skips a pair
-      overlap = _mm512_mask_cmp_pd_mask(overlap, lo[i][r], hi[j][r], _CMP_NGT_UQ) &
-                _mm512_mask_cmp_pd_mask(overlap, lo[j][r], hi[i][r], _CMP_NGT_UQ);
-    if (!overlap) continue;
-    __m512d s, t;
-    const __m512d d2 = segment_distance_squared8(origin[i], end[i], origin[j], end[j], s, t);
-    // model.reach in the lanes: the same operations (max(x, 0) is x for the positive sums).
-    const __m512d reach = _mm512_max_pd(_mm512_sub_pd(_mm512_add_pd(inner_radius8(model, i, s), inner_radius8(model, j, t)),
-                                                      _mm512_set1_pd(model.self_intersection_tolerance())),
-                                        _mm512_setzero_pd());
-    found |= _mm512_mask_cmp_pd_mask(overlap, d2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
-  }
-  for (int p = 0; p < count; ++p) out[p] = found >> p & 1;
-}
-#endif
-}  // namespace
-
 void self_intersecting_lanes(const BodyModel& model, const Workspace* ws, int count, bool* out) {
-#if SWARMTRACK_X86_DISPATCH
-  if (cpu_has_avx512()) {
+  // The 8-pose lanes of the dispatched level (cpp/kernels/self_intersection_kernels.cpp; x86-64-v4 only).
+  if (const auto lanes = kernels::chosen().self_intersection.self_intersecting) {
+    const auto* doubles = reinterpret_cast<const double*>(ws);
     int b = 0;
-    for (; count - b >= kMinLanes; b += kPoseLanes) self_intersecting_avx512(model, ws + b, std::min(kPoseLanes, count - b), out + b);
+    for (; count - b >= kMinLanes; b += kPoseLanes)
+      lanes(model.self_intersection_lanes(), doubles + b * self_intersection_kernels::kWorkspaceDoubles,
+            std::min(kPoseLanes, count - b), out + b);
     for (; b < count; ++b) out[b] = self_intersecting(model, ws[b]);
     return;
   }
-#endif
   for (int p = 0; p < count; ++p) out[p] = self_intersecting(model, ws[p]);
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include "swarmtrack/body_model.hpp"
 #include "swarmtrack/kernel_dispatch.hpp"
 #include "swarmtrack/normals.hpp"
+#include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/simd.hpp"
 
 using namespace swarmtrack;
@@ -118,10 +120,20 @@ TEST(KernelDispatch, ExplicitKernelsAtTheirLevelsGiveThePortableAnswers) {
 #ifdef SWARMTRACK_KERNELS_PER_LEVEL
   EXPECT_EQ(kernels::for_level(2).within_limits, nullptr);
   EXPECT_EQ(kernels::for_level(2).edge_rows.edge, nullptr);
+  EXPECT_EQ(kernels::for_level(2).sample_sums.squared_miss, nullptr);
+  EXPECT_EQ(kernels::for_level(2).forward_kinematics, nullptr);
+  EXPECT_EQ(kernels::for_level(2).self_intersection.self_intersecting, nullptr);
   EXPECT_EQ(kernels::for_level(3).within_limits, nullptr);
-  EXPECT_NE(kernels::for_level(3).edge_rows.vblur, nullptr);  // AVX2 rows
+  EXPECT_NE(kernels::for_level(3).edge_rows.vblur, nullptr);    // AVX2 rows
+  EXPECT_NE(kernels::for_level(3).sample_sums.table, nullptr);  // AVX2 passes
+  EXPECT_EQ(kernels::for_level(3).forward_kinematics, nullptr);
+  EXPECT_EQ(kernels::for_level(3).self_intersection.segment_distance, nullptr);
   EXPECT_NE(kernels::for_level(4).within_limits, nullptr);
-  EXPECT_NE(kernels::for_level(4).edge_rows.hblur, nullptr);  // AVX-512 rows
+  EXPECT_NE(kernels::for_level(4).edge_rows.hblur, nullptr);           // AVX-512 rows
+  EXPECT_NE(kernels::for_level(4).sample_sums.squared_miss, nullptr);  // AVX-512 passes
+  EXPECT_NE(kernels::for_level(4).forward_kinematics, nullptr);        // 8-pose lanes
+  EXPECT_NE(kernels::for_level(4).self_intersection.self_intersecting, nullptr);
+  EXPECT_NE(kernels::for_level(4).self_intersection.segment_distance, nullptr);
 #endif
   const BodyModel m = BodyModel::default_model();
   std::mt19937_64 rng(5);
@@ -154,6 +166,105 @@ TEST(KernelDispatch, ExplicitKernelsAtTheirLevelsGiveThePortableAnswers) {
   }
 }
 
+// The body model's 8-pose lanes and the sample sums' passes, entry by entry at every level this CPU runs
+// (the public functions run only the chosen level's): the scalar code's bits and sums where present.
+TEST(KernelDispatch, BodyLanesAndSampleSumsAtEveryLevelGiveThePortableAnswers) {
+  const BodyModel m = BodyModel::default_model();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1);
+  // Poses within the limits (about half self-intersect), some with angles past the vector cos/sin's range.
+  std::vector<PoseVector> poses(64);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    for (int d = 0; d < kDof; ++d) {
+      const double lo = m.pose_parameters().lower[d], hi = m.pose_parameters().upper[d];
+      poses[i][d] = lo + (hi - lo) * unit(rng);
+    }
+    if (i % 9 == 4) poses[i][6 + i % 25] = 1e7 * (unit(rng) - 0.5);
+  }
+  std::vector<Workspace> scalar(poses.size());
+  std::vector<bool> touching(poses.size());
+  int intersecting = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    forward_kinematics(m, poses[i].data(), scalar[i]);
+    touching[i] = self_intersecting(m, scalar[i]);
+    intersecting += touching[i];
+  }
+  ASSERT_GT(intersecting, 5);
+  ASSERT_LT(intersecting, 59);
+  // A map and a list of sample lines for the passes (the paper's square and a gathered table).
+  const int W = 64, H = 48;
+  std::vector<std::uint8_t> map(W * H);
+  for (auto& v : map) v = static_cast<std::uint8_t>(rng());
+  constexpr int kLines = 200;
+  std::int32_t u0[kLines + 8] = {}, v0[kLines + 8] = {}, du[kLines + 8] = {}, dv[kLines + 8] = {}, n[kLines + 8] = {};
+  for (int i = 0; i < kLines; ++i) {
+    n[i] = 1 + static_cast<int>(rng() % 30);
+    const double a = unit(rng) * (W - 1), b = unit(rng) * (H - 1), c = unit(rng) * (W - 1), d = unit(rng) * (H - 1);
+    u0[i] = static_cast<std::int32_t>((a + 0.5) * 65536), v0[i] = static_cast<std::int32_t>((b + 0.5) * 65536);
+    du[i] = static_cast<std::int32_t>((c - a) / n[i] * 65536),
+    dv[i] = static_cast<std::int32_t>((d - b) / n[i] * 65536);
+  }
+  const SampleCost costs[] = {SampleCost::power(2.0), SampleCost::power(0.7)};
+  std::uint64_t direct[2] = {0, 0};
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < kLines; ++i)
+      for (int k = 0; k < n[i]; ++k)
+        direct[c] += costs[c].value[map[((v0[i] + k * dv[i]) >> 16) * W + ((u0[i] + k * du[i]) >> 16)]];
+  for (int level : runnable_levels()) {
+    const kernels::Variant k = kernels::for_level(level);
+    if (k.forward_kinematics) {
+      for (std::size_t b = 0; b < poses.size(); b += 5) {
+        const int count = static_cast<int>(std::min<std::size_t>(1 + b % kPoseLanes, poses.size() - b));
+        const double* q[kPoseLanes];
+        for (int p = 0; p < count; ++p) q[p] = poses[b + p].data();
+        Workspace lanes[kPoseLanes];
+        k.forward_kinematics(m.kinematics_lanes(), q, count, reinterpret_cast<double*>(lanes));
+        for (int p = 0; p < count; ++p)
+          ASSERT_EQ(std::memcmp(&lanes[p], &scalar[b + p], sizeof(Workspace)), 0)
+              << "level " << level << " pose " << b + p;
+      }
+    }
+    if (k.self_intersection.self_intersecting) {
+      for (std::size_t b = 0; b < poses.size(); b += 7) {
+        const int count = static_cast<int>(std::min<std::size_t>(1 + b % kPoseLanes, poses.size() - b));
+        bool out[kPoseLanes];
+        k.self_intersection.self_intersecting(m.self_intersection_lanes(), reinterpret_cast<const double*>(&scalar[b]),
+                                              count, out);
+        for (int p = 0; p < count; ++p) ASSERT_EQ(out[p], touching[b + p]) << "level " << level << " pose " << b + p;
+      }
+    }
+    if (k.self_intersection.segment_distance) {
+      // The axes of limbs 1 and 5 (a thigh and an upper arm) of eight poses.
+      double e[4][3][kPoseLanes];
+      for (int p = 0; p < kPoseLanes; ++p) {
+        const Eigen::Vector3d ends[4] = {scalar[p].limb[1].t, scalar[p].limb[1].t + 400 * scalar[p].limb[1].R.col(2),
+                                         scalar[p].limb[5].t, scalar[p].limb[5].t - 300 * scalar[p].limb[5].R.col(2)};
+        for (int i = 0; i < 4; ++i)
+          for (int r = 0; r < 3; ++r) e[i][r][p] = ends[i][r];
+      }
+      const double* rows[4][3];
+      for (int i = 0; i < 4; ++i)
+        for (int r = 0; r < 3; ++r) rows[i][r] = e[i][r];
+      double d2[kPoseLanes], s[kPoseLanes], t[kPoseLanes];
+      k.self_intersection.segment_distance(rows[0], rows[1], rows[2], rows[3], d2, s, t);
+      for (int p = 0; p < kPoseLanes; ++p) {
+        Eigen::Vector3d v[4];
+        for (int i = 0; i < 4; ++i) v[i] = Eigen::Vector3d(e[i][0][p], e[i][1][p], e[i][2][p]);
+        double s1, t1;
+        const double expected = segment_distance_squared(v[0], v[1], v[2], v[3], s1, t1);
+        EXPECT_EQ(std::memcmp(&expected, &d2[p], sizeof expected), 0) << "level " << level << " lane " << p;
+        EXPECT_EQ(std::memcmp(&s1, &s[p], sizeof s1), 0) << "level " << level << " lane " << p;
+        EXPECT_EQ(std::memcmp(&t1, &t[p], sizeof t1), 0) << "level " << level << " lane " << p;
+      }
+    }
+    const sample_sum_kernels::Sum passes[2] = {k.sample_sums.squared_miss, k.sample_sums.table};
+    for (int c = 0; c < 2; ++c)
+      if (passes[c])
+        EXPECT_EQ(passes[c](map.data(), W, costs[c].value.data(), u0, v0, du, dv, n, kLines), direct[c])
+            << "level " << level << " cost " << c;
+  }
+}
+
 // Under whatever cap this process runs (the test below runs it again under each), every kernel of the
 // dispatch table is the capped level's, and the dispatched functions are those of the table.
 TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
@@ -165,28 +276,54 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
   const kernels::Variant l = kernels::for_level(c.level);
   EXPECT_STREQ(c.name, l.name);
   EXPECT_STREQ(outline::kernel_level(), l.name);
-  const void* const chosen_fns[] = {
-      reinterpret_cast<const void*>(c.outline),         reinterpret_cast<const void*>(c.columns),
-      reinterpret_cast<const void*>(c.grid_lines),      reinterpret_cast<const void*>(c.list_camera),
-      reinterpret_cast<const void*>(c.cos_sin),         reinterpret_cast<const void*>(c.clamp_and_move),
-      reinterpret_cast<const void*>(c.eq4_velocity),    reinterpret_cast<const void*>(c.constricted_velocity),
-      reinterpret_cast<const void*>(c.rgb_to_grey_row), reinterpret_cast<const void*>(c.mask_to_silhouette),
-      reinterpret_cast<const void*>(c.claimed_values),  reinterpret_cast<const void*>(c.classify_grey),
-      reinterpret_cast<const void*>(c.classify_float),  reinterpret_cast<const void*>(c.philox_normals),
-      reinterpret_cast<const void*>(c.philox_uniforms), reinterpret_cast<const void*>(c.within_limits),
-      reinterpret_cast<const void*>(c.edge_rows.edge),  reinterpret_cast<const void*>(c.edge_rows.hblur),
-      reinterpret_cast<const void*>(c.edge_rows.vblur)};
-  const void* const level_fns[] = {
-      reinterpret_cast<const void*>(l.outline),         reinterpret_cast<const void*>(l.columns),
-      reinterpret_cast<const void*>(l.grid_lines),      reinterpret_cast<const void*>(l.list_camera),
-      reinterpret_cast<const void*>(l.cos_sin),         reinterpret_cast<const void*>(l.clamp_and_move),
-      reinterpret_cast<const void*>(l.eq4_velocity),    reinterpret_cast<const void*>(l.constricted_velocity),
-      reinterpret_cast<const void*>(l.rgb_to_grey_row), reinterpret_cast<const void*>(l.mask_to_silhouette),
-      reinterpret_cast<const void*>(l.claimed_values),  reinterpret_cast<const void*>(l.classify_grey),
-      reinterpret_cast<const void*>(l.classify_float),  reinterpret_cast<const void*>(l.philox_normals),
-      reinterpret_cast<const void*>(l.philox_uniforms), reinterpret_cast<const void*>(l.within_limits),
-      reinterpret_cast<const void*>(l.edge_rows.edge),  reinterpret_cast<const void*>(l.edge_rows.hblur),
-      reinterpret_cast<const void*>(l.edge_rows.vblur)};
+  const void* const chosen_fns[] = {reinterpret_cast<const void*>(c.outline),
+                                    reinterpret_cast<const void*>(c.columns),
+                                    reinterpret_cast<const void*>(c.grid_lines),
+                                    reinterpret_cast<const void*>(c.list_camera),
+                                    reinterpret_cast<const void*>(c.cos_sin),
+                                    reinterpret_cast<const void*>(c.clamp_and_move),
+                                    reinterpret_cast<const void*>(c.eq4_velocity),
+                                    reinterpret_cast<const void*>(c.constricted_velocity),
+                                    reinterpret_cast<const void*>(c.rgb_to_grey_row),
+                                    reinterpret_cast<const void*>(c.mask_to_silhouette),
+                                    reinterpret_cast<const void*>(c.claimed_values),
+                                    reinterpret_cast<const void*>(c.classify_grey),
+                                    reinterpret_cast<const void*>(c.classify_float),
+                                    reinterpret_cast<const void*>(c.philox_normals),
+                                    reinterpret_cast<const void*>(c.philox_uniforms),
+                                    reinterpret_cast<const void*>(c.within_limits),
+                                    reinterpret_cast<const void*>(c.edge_rows.edge),
+                                    reinterpret_cast<const void*>(c.edge_rows.hblur),
+                                    reinterpret_cast<const void*>(c.edge_rows.vblur),
+                                    reinterpret_cast<const void*>(c.sample_sums.squared_miss),
+                                    reinterpret_cast<const void*>(c.sample_sums.table),
+                                    reinterpret_cast<const void*>(c.forward_kinematics),
+                                    reinterpret_cast<const void*>(c.self_intersection.self_intersecting),
+                                    reinterpret_cast<const void*>(c.self_intersection.segment_distance)};
+  const void* const level_fns[] = {reinterpret_cast<const void*>(l.outline),
+                                   reinterpret_cast<const void*>(l.columns),
+                                   reinterpret_cast<const void*>(l.grid_lines),
+                                   reinterpret_cast<const void*>(l.list_camera),
+                                   reinterpret_cast<const void*>(l.cos_sin),
+                                   reinterpret_cast<const void*>(l.clamp_and_move),
+                                   reinterpret_cast<const void*>(l.eq4_velocity),
+                                   reinterpret_cast<const void*>(l.constricted_velocity),
+                                   reinterpret_cast<const void*>(l.rgb_to_grey_row),
+                                   reinterpret_cast<const void*>(l.mask_to_silhouette),
+                                   reinterpret_cast<const void*>(l.claimed_values),
+                                   reinterpret_cast<const void*>(l.classify_grey),
+                                   reinterpret_cast<const void*>(l.classify_float),
+                                   reinterpret_cast<const void*>(l.philox_normals),
+                                   reinterpret_cast<const void*>(l.philox_uniforms),
+                                   reinterpret_cast<const void*>(l.within_limits),
+                                   reinterpret_cast<const void*>(l.edge_rows.edge),
+                                   reinterpret_cast<const void*>(l.edge_rows.hblur),
+                                   reinterpret_cast<const void*>(l.edge_rows.vblur),
+                                   reinterpret_cast<const void*>(l.sample_sums.squared_miss),
+                                   reinterpret_cast<const void*>(l.sample_sums.table),
+                                   reinterpret_cast<const void*>(l.forward_kinematics),
+                                   reinterpret_cast<const void*>(l.self_intersection.self_intersecting),
+                                   reinterpret_cast<const void*>(l.self_intersection.segment_distance)};
   for (std::size_t i = 0; i < std::size(chosen_fns); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
   // The dispatched entry points give the table's results.
   constexpr int D = search_kernels::kDof;

@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "swarmtrack/kinematics_kernels.hpp"
+#include "swarmtrack/self_intersection_kernels.hpp"
 #include "swarmtrack/types.hpp"
 
 namespace swarmtrack {
@@ -93,6 +95,10 @@ class BodyModel {
   bool adjacent(int a, int b) const { return adjacent_[a][b]; }
   // The non-adjacent limb pairs the self-intersection test checks.
   const std::vector<std::pair<int, int>>& tested_pairs() const { return tested_pairs_; }
+  // The model as the 8-pose kernels take it (plain structs: the per-level kernel files are compiled for
+  // other CPUs and take no Eigen types), built once with the model.
+  const kinematics_kernels::Model& kinematics_lanes() const { return kinematics_lanes_; }
+  const self_intersection_kernels::Model& self_intersection_lanes() const { return self_intersection_lanes_; }
 
  private:
   BodyShape shape_;
@@ -104,6 +110,8 @@ class BodyModel {
   std::array<double, kLimbs> cone_length_{};
   std::array<std::array<bool, kLimbs>, kLimbs> adjacent_{};
   std::vector<std::pair<int, int>> tested_pairs_;
+  kinematics_kernels::Model kinematics_lanes_{};
+  self_intersection_kernels::Model self_intersection_lanes_{};
 };
 
 // Per-thread scratch space of forward kinematics.
@@ -120,8 +128,8 @@ struct Workspace {
 };
 
 void forward_kinematics(const BodyModel& model, const double* q, Workspace& ws);
-// forward_kinematics of count poses (q[i] -> ws[i]), the same bits; with AVX-512 kPoseLanes poses at a
-// time, one per vector lane (about half the time per pose).
+// forward_kinematics of count poses (q[i] -> ws[i]), the same bits; at x86-64-v4 kPoseLanes poses at a
+// time, one per AVX-512 vector lane (about half the time per pose; kinematics_kernels.hpp).
 constexpr int kPoseLanes = 8;
 void forward_kinematics_lanes(const BodyModel& model, const double* const* q, int count, Workspace* ws);
 // Markers from the joint centres of a Workspace: out is 15 x 3 row-major.
@@ -129,7 +137,8 @@ void markers_from_joints(const Workspace& ws, double* out);
 bool within_limits(const BodyModel& model, const double* q);
 // Needs forward_kinematics(model, q, ws) first.
 bool self_intersecting(const BodyModel& model, const Workspace& ws);
-// self_intersecting(model, ws[i]) -> out[i] for count workspaces; with AVX-512 kPoseLanes at a time.
+// self_intersecting(model, ws[i]) -> out[i] for count workspaces; at x86-64-v4 kPoseLanes at a time
+// (self_intersection_kernels.hpp).
 void self_intersecting_lanes(const BodyModel& model, const Workspace* ws, int count, bool* out);
 // The hard prior of one pose: within the joint limits and not self-intersecting (uses ws as scratch).
 bool is_valid(const BodyModel& model, const double* q, Workspace& ws);

@@ -12,10 +12,13 @@
 #include "swarmtrack/coverage_kernels.hpp"
 #include "swarmtrack/edge_row_kernels.hpp"
 #include "swarmtrack/image_kernels.hpp"
+#include "swarmtrack/kinematics_kernels.hpp"
 #include "swarmtrack/limit_kernels.hpp"
 #include "swarmtrack/normal_kernels.hpp"
 #include "swarmtrack/outline_kernels.hpp"
+#include "swarmtrack/sample_sum_kernels.hpp"
 #include "swarmtrack/search_kernels.hpp"
+#include "swarmtrack/self_intersection_kernels.hpp"
 
 namespace swarmtrack::kernels {
 
@@ -43,6 +46,9 @@ struct Variant {
   // The explicit-SIMD kernels a level may lack (null there: the callers run their scalar code).
   limit_kernels::WithinLimits within_limits;                           // x86-64-v4 only
   edge_row_kernels::Rows edge_rows;                                    // x86-64-v4 (AVX-512), v3 (AVX2)
+  sample_sum_kernels::Sums sample_sums;                                // x86-64-v4 (AVX-512), v3 (AVX2)
+  kinematics_kernels::ForwardKinematics forward_kinematics;            // x86-64-v4 only (8 poses)
+  self_intersection_kernels::Lanes self_intersection;                  // x86-64-v4 only (8 poses)
   int level;         // 2, 3, 4 (x86-64-v2 .. v4), or 0 for the portable build of other CPUs
   const char* name;  // "x86-64-v4", "x86-64-v3", "x86-64-v2" or "portable"
 };

@@ -7,12 +7,14 @@
 // the next line of the list (an expanding load), so the gathers stay full however short the lines are
 // (edge lines have ~15 samples, silhouette grid columns ~8) and no index buffer is written and read back.
 // The paper's cost (255 - v)^2 is computed in the lanes; any other cost table is gathered per sample.
+// The vector passes are per-level kernels (sample_sum_kernels.hpp) under the one dispatch.
 // The sums are exact integers, so every variant and every order gives the same result.
 #pragma once
 
 #include <cstdint>
 
 #include "swarmtrack/sample_cost.hpp"
+#include "swarmtrack/sample_sum_kernels.hpp"
 
 namespace swarmtrack {
 
@@ -25,8 +27,8 @@ class SampleSums {
  public:
   static constexpr int kCapacity = 256;  // lines listed before a pass over the map
 
-  // The pass for the CPU's x86-64 level, at most max_level (AVX-512 at 4, AVX2 at 3, else the portable
-  // scalar loop), so tests can compare them; cost must outlive this object.
+  // The pass for the dispatched x86-64 level, at most max_level (AVX-512 at 4, AVX2 at 3, else the
+  // portable scalar loop), so tests can compare them; cost must outlive this object.
   SampleSums(const std::uint8_t* map, int width, const SampleCost& cost, int max_level = 4);
   SampleSums(const SampleSums&) = delete;
   SampleSums& operator=(const SampleSums&) = delete;
@@ -52,9 +54,7 @@ class SampleSums {
   }
 
   // The pass over a list of count lines (each with n >= 1 samples); the best variant for the CPU.
-  using SumFn = std::uint64_t (*)(const std::uint8_t* map, int width, const std::uint32_t* cost, const std::int32_t* u0,
-                                  const std::int32_t* v0, const std::int32_t* du, const std::int32_t* dv,
-                                  const std::int32_t* n, int count);
+  using SumFn = sample_sum_kernels::Sum;
 
  private:
   const std::uint8_t* map_;
