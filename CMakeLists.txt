@@ -46,8 +46,10 @@ elseif(SWARMTRACK_HAS_X86_64_V2)
   target_compile_options(swarmtrack_core PUBLIC -march=x86-64-v2)
 endif()
 
-# The vectorised kernels (cpp/kernels: the likelihood's outlines, the kinematics' angles, the joint-limit
-# test, the normals, the searches' velocities, the features' pixel loops and edge-map rows), compiled once per x86-64 level and chosen at run time through one table (kernel_dispatch.cpp);
+# The vectorised kernels (cpp/kernels: the likelihood's outlines and sample sums, the kinematics' angles
+# and 8-pose lanes, the joint-limit and self-intersection tests, the normals, the searches' velocities,
+# the features' pixel loops and edge-map rows), compiled once per x86-64 level and chosen at run time
+# through one table (kernel_dispatch.cpp), the only CPU dispatch;
 # -fno-trapping-math lets the compiler turn their selects into vector blends and changes no result.
 set(SWARMTRACK_KERNEL_FLAGS -O3 -ffp-contract=off -fno-math-errno -fno-trapping-math)
 file(GLOB SWARMTRACK_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels/*.cpp)
