@@ -157,32 +157,38 @@ void forward_kinematics_avx512(const Model& model, const double* const* q, int c
   const Frame8 rfa = turned_y8(translated8(rua, 2, -L[14]), neg(a[25]));
   const Frame8 hd = turned_euler_inverse8(flipped8(th, 0), a[28], a[29], a[30]);
 
-  // The Workspace's doubles, lane by lane, then transposed into the poses' workspaces.
-  D8 out[kWorkspaceDoubles + 8];
+  // Where each of the Workspace's doubles is, lane by lane (the frames themselves, and the six joints
+  // along a z axis), then transposed into the poses' workspaces: no copy of the frames is made.
+  D8 tip[6][3];
+  along_z8(P, L[0], tip[0]), along_z8(lsh, L[3], tip[1]), along_z8(rsh, L[7], tip[2]);
+  along_z8(lfa, -L[11], tip[3]), along_z8(rfa, -L[15], tip[4]), along_z8(hd, L[17], tip[5]);
+  const D8 zero{};
+  const D8* at[kWorkspaceDoubles + 8];
   const Frame8* frames[kLimbs];
   frames[kTorso] = &P, frames[kLeftThigh] = &lth, frames[kLeftShin] = &lsh, frames[kRightThigh] = &rth;
   frames[kRightShin] = &rsh, frames[kLeftUpperArm] = &lua, frames[kLeftForearm] = &lfa;
   frames[kRightUpperArm] = &rua, frames[kRightForearm] = &rfa, frames[kHead] = &hd;
   for (int l = 0; l < kLimbs; ++l) {
     for (int c = 0; c < 3; ++c)
-      for (int r = 0; r < 3; ++r) out[l * 12 + c * 3 + r] = frames[l]->R[r][c];
-    for (int r = 0; r < 3; ++r) out[l * 12 + 9 + r] = frames[l]->t[r];
+      for (int r = 0; r < 3; ++r) at[l * 12 + c * 3 + r] = &frames[l]->R[r][c];
+    for (int r = 0; r < 3; ++r) at[l * 12 + 9 + r] = &frames[l]->t[r];
   }
-  D8* joint = out + kLimbs * 12;  // joint j at joint + 3 j
-  for (int r = 0; r < 3; ++r) {
-    joint[3 * kPelvis + r] = P.t[r], joint[3 * kLeftHip + r] = lth.t[r], joint[3 * kLeftKnee + r] = lsh.t[r];
-    joint[3 * kRightHip + r] = rth.t[r], joint[3 * kRightKnee + r] = rsh.t[r];
-    joint[3 * kLeftShoulder + r] = lua.t[r], joint[3 * kLeftElbow + r] = lfa.t[r];
-    joint[3 * kRightShoulder + r] = rua.t[r], joint[3 * kRightElbow + r] = rfa.t[r], joint[3 * kNeck + r] = hd.t[r];
-  }
-  along_z8(P, L[0], joint + 3 * kThorax), along_z8(lsh, L[3], joint + 3 * kLeftAnkle);
-  along_z8(rsh, L[7], joint + 3 * kRightAnkle), along_z8(lfa, -L[11], joint + 3 * kLeftWrist);
-  along_z8(rfa, -L[15], joint + 3 * kRightWrist), along_z8(hd, L[17], joint + 3 * kHeadTop);
-  for (int k = kWorkspaceDoubles; k < kWorkspaceDoubles + 8; ++k) out[k] = D8{};
-  // 8 x 8 blocks transposed in registers: out[k + i] lane p goes to pose p's double k + i.
+  const D8** joint = at + kLimbs * 12;    // joint j at joint + 3 j
+  const Frame8* origin_of[kJoints] = {};  // the joints at a frame's origin
+  origin_of[kPelvis] = &P, origin_of[kLeftHip] = &lth, origin_of[kLeftKnee] = &lsh, origin_of[kRightHip] = &rth;
+  origin_of[kRightKnee] = &rsh, origin_of[kLeftShoulder] = &lua, origin_of[kLeftElbow] = &lfa;
+  origin_of[kRightShoulder] = &rua, origin_of[kRightElbow] = &rfa, origin_of[kNeck] = &hd;
+  const int tip_of[6] = {kThorax, kLeftAnkle, kRightAnkle, kLeftWrist, kRightWrist, kHeadTop};
+  for (int j = 0; j < kJoints; ++j)
+    if (origin_of[j])
+      for (int r = 0; r < 3; ++r) joint[3 * j + r] = &origin_of[j]->t[r];
+  for (int k = 0; k < 6; ++k)
+    for (int r = 0; r < 3; ++r) joint[3 * tip_of[k] + r] = &tip[k][r];
+  for (int k = kWorkspaceDoubles; k < kWorkspaceDoubles + 8; ++k) at[k] = &zero;
+  // 8 x 8 blocks transposed in registers: *at[k + i] lane p goes to pose p's double k + i.
   for (int k = 0; k < kWorkspaceDoubles; k += 8) {
     __m512d m[8];
-    for (int i = 0; i < 8; ++i) m[i] = reinterpret_cast<__m512d>(out[k + i]);
+    for (int i = 0; i < 8; ++i) m[i] = reinterpret_cast<__m512d>(*at[k + i]);
     const __m512d t0 = _mm512_unpacklo_pd(m[0], m[1]), t1 = _mm512_unpackhi_pd(m[0], m[1]);
     const __m512d t2 = _mm512_unpacklo_pd(m[2], m[3]), t3 = _mm512_unpackhi_pd(m[2], m[3]);
     const __m512d t4 = _mm512_unpacklo_pd(m[4], m[5]), t5 = _mm512_unpackhi_pd(m[4], m[5]);
