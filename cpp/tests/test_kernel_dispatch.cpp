@@ -265,6 +265,35 @@ TEST(KernelDispatch, BodyLanesAndSampleSumsAtEveryLevelGiveThePortableAnswers) {
   }
 }
 
+// Every entry point of a variant, in one order.
+static std::vector<const void*> entry_points(const kernels::Variant& v) {
+  return {reinterpret_cast<const void*>(v.outline),
+          reinterpret_cast<const void*>(v.columns),
+          reinterpret_cast<const void*>(v.grid_lines),
+          reinterpret_cast<const void*>(v.list_camera),
+          reinterpret_cast<const void*>(v.cos_sin),
+          reinterpret_cast<const void*>(v.clamp_and_move),
+          reinterpret_cast<const void*>(v.eq4_velocity),
+          reinterpret_cast<const void*>(v.constricted_velocity),
+          reinterpret_cast<const void*>(v.rgb_to_grey_row),
+          reinterpret_cast<const void*>(v.mask_to_silhouette),
+          reinterpret_cast<const void*>(v.claimed_values),
+          reinterpret_cast<const void*>(v.classify_grey),
+          reinterpret_cast<const void*>(v.classify_float),
+          reinterpret_cast<const void*>(v.philox_normals),
+          reinterpret_cast<const void*>(v.philox_uniforms),
+          reinterpret_cast<const void*>(v.covered),
+          reinterpret_cast<const void*>(v.within_limits),
+          reinterpret_cast<const void*>(v.edge_rows.edge),
+          reinterpret_cast<const void*>(v.edge_rows.hblur),
+          reinterpret_cast<const void*>(v.edge_rows.vblur),
+          reinterpret_cast<const void*>(v.sample_sums.squared_miss),
+          reinterpret_cast<const void*>(v.sample_sums.table),
+          reinterpret_cast<const void*>(v.forward_kinematics),
+          reinterpret_cast<const void*>(v.self_intersection.self_intersecting),
+          reinterpret_cast<const void*>(v.self_intersection.segment_distance)};
+}
+
 // Under whatever cap this process runs (the test below runs it again under each), every kernel of the
 // dispatch table is the capped level's, and the dispatched functions are those of the table.
 TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
@@ -276,55 +305,8 @@ TEST(KernelDispatch, EveryKernelRunsAtTheCappedLevel) {
   const kernels::Variant l = kernels::for_level(c.level);
   EXPECT_STREQ(c.name, l.name);
   EXPECT_STREQ(outline::kernel_level(), l.name);
-  const void* const chosen_fns[] = {reinterpret_cast<const void*>(c.outline),
-                                    reinterpret_cast<const void*>(c.columns),
-                                    reinterpret_cast<const void*>(c.grid_lines),
-                                    reinterpret_cast<const void*>(c.list_camera),
-                                    reinterpret_cast<const void*>(c.cos_sin),
-                                    reinterpret_cast<const void*>(c.clamp_and_move),
-                                    reinterpret_cast<const void*>(c.eq4_velocity),
-                                    reinterpret_cast<const void*>(c.constricted_velocity),
-                                    reinterpret_cast<const void*>(c.rgb_to_grey_row),
-                                    reinterpret_cast<const void*>(c.mask_to_silhouette),
-                                    reinterpret_cast<const void*>(c.claimed_values),
-                                    reinterpret_cast<const void*>(c.classify_grey),
-                                    reinterpret_cast<const void*>(c.classify_float),
-                                    reinterpret_cast<const void*>(c.philox_normals),
-                                    reinterpret_cast<const void*>(c.philox_uniforms),
-                                    reinterpret_cast<const void*>(c.within_limits),
-                                    reinterpret_cast<const void*>(c.edge_rows.edge),
-                                    reinterpret_cast<const void*>(c.edge_rows.hblur),
-                                    reinterpret_cast<const void*>(c.edge_rows.vblur),
-                                    reinterpret_cast<const void*>(c.sample_sums.squared_miss),
-                                    reinterpret_cast<const void*>(c.sample_sums.table),
-                                    reinterpret_cast<const void*>(c.forward_kinematics),
-                                    reinterpret_cast<const void*>(c.self_intersection.self_intersecting),
-                                    reinterpret_cast<const void*>(c.self_intersection.segment_distance)};
-  const void* const level_fns[] = {reinterpret_cast<const void*>(l.outline),
-                                   reinterpret_cast<const void*>(l.columns),
-                                   reinterpret_cast<const void*>(l.grid_lines),
-                                   reinterpret_cast<const void*>(l.list_camera),
-                                   reinterpret_cast<const void*>(l.cos_sin),
-                                   reinterpret_cast<const void*>(l.clamp_and_move),
-                                   reinterpret_cast<const void*>(l.eq4_velocity),
-                                   reinterpret_cast<const void*>(l.constricted_velocity),
-                                   reinterpret_cast<const void*>(l.rgb_to_grey_row),
-                                   reinterpret_cast<const void*>(l.mask_to_silhouette),
-                                   reinterpret_cast<const void*>(l.claimed_values),
-                                   reinterpret_cast<const void*>(l.classify_grey),
-                                   reinterpret_cast<const void*>(l.classify_float),
-                                   reinterpret_cast<const void*>(l.philox_normals),
-                                   reinterpret_cast<const void*>(l.philox_uniforms),
-                                   reinterpret_cast<const void*>(l.within_limits),
-                                   reinterpret_cast<const void*>(l.edge_rows.edge),
-                                   reinterpret_cast<const void*>(l.edge_rows.hblur),
-                                   reinterpret_cast<const void*>(l.edge_rows.vblur),
-                                   reinterpret_cast<const void*>(l.sample_sums.squared_miss),
-                                   reinterpret_cast<const void*>(l.sample_sums.table),
-                                   reinterpret_cast<const void*>(l.forward_kinematics),
-                                   reinterpret_cast<const void*>(l.self_intersection.self_intersecting),
-                                   reinterpret_cast<const void*>(l.self_intersection.segment_distance)};
-  for (std::size_t i = 0; i < std::size(chosen_fns); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
+  const std::vector<const void*> chosen_fns = entry_points(c), level_fns = entry_points(l);
+  for (std::size_t i = 0; i < chosen_fns.size(); ++i) EXPECT_EQ(chosen_fns[i], level_fns[i]) << "kernel " << i;
   // The dispatched entry points give the table's results.
   constexpr int D = search_kernels::kDof;
   double vmax[D], v[D], x[D], v2[D], x2[D];
