@@ -7,7 +7,7 @@ inside it (build it with CMake, Release, and copy the module there). The two bui
 `swarmtrack.benchmark.run` (its tracker part: the default setting, each tracker's median frame over
 `--frames` frames, features included, on 1 and 2 threads) in turn, `--rounds` times, each in a fresh
 process, so that a change in the machine's load moves both; the figures are the medians over the rounds,
-and the ratio is this checkout's over the baseline's. Each build runs with its own defaults (its preset
+and the ratio is the installed build's over the baseline's. Each build runs with its own defaults (its preset
 "default" where it has presets).
 """
 from __future__ import annotations

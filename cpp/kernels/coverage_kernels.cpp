@@ -1,7 +1,6 @@
 // Compiled once per instruction-set level with -DSWARMTRACK_ISA=<namespace> (see CMakeLists.txt).
 #include "swarmtrack/coverage_kernels.hpp"
 
-#include <algorithm>
 #include <cstring>
 
 #ifndef SWARMTRACK_ISA
