@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "swarmtrack/foreground_coverage.hpp"
 #include "swarmtrack/outline_kernels.hpp"
 #include "swarmtrack/sample_cost.hpp"
 #include "swarmtrack/sample_sums.hpp"

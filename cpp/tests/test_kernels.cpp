@@ -47,6 +47,16 @@ void random_scene(std::mt19937_64& rng, outline::Params& p, outline::Frames& F) 
   }
 }
 
+// The outline kernel's lanes of a random scene (the x86-64-v2 level; every level gives the same).
+outline::Lanes random_lanes(std::mt19937_64& rng) {
+  outline::Params p;
+  outline::Frames F;
+  random_scene(rng, p, F);
+  outline::Lanes L{};
+  outline::isa_v2::outline(p, F, L);
+  return L;
+}
+
 }  // namespace
 
 TEST(Kernels, OutlineVariantsAreBitIdentical) {
@@ -97,11 +107,7 @@ TEST(Kernels, CoverageCountsAreTheSameOnEveryLevel) {
   std::uniform_real_distribution<float> pixel(-50.0f, 700.0f);
   long covered_total = 0, points_total = 0;
   for (int trial = 0; trial < 100; ++trial) {
-    outline::Params p;
-    outline::Frames F;
-    random_scene(rng, p, F);
-    outline::Lanes L{};
-    outline::isa_v2::outline(p, F, L);
+    const outline::Lanes L = random_lanes(rng);
     const int base = outline::kLimbLanes * (trial % outline::kCamerasPerCall);
     const int n = 1 + trial % 40;
     const int groups = (n + coverage::kGroup - 1) / coverage::kGroup;
@@ -193,11 +199,7 @@ TEST(Kernels, CameraListingFollowsTheLanesOnEveryLevel) {
   if (cpu_x86_level() >= 4) levels.push_back(outline::isa_v4::list_camera);
   int listed = 0, outside = 0, unusable = 0;
   for (int trial = 0; trial < 200; ++trial) {
-    outline::Params p;
-    outline::Frames F;
-    random_scene(rng, p, F);
-    outline::Lanes L{};
-    outline::isa_v2::outline(p, F, L);
+    const outline::Lanes L = random_lanes(rng);
     const int base = 10 * (trial % 4);
     const bool edges = trial % 5 != 0;
     outline::CameraListing want;
