@@ -12,8 +12,9 @@ def test_bench_writes_the_contract_keys(tmp_path, capsys):
     r = json.loads(out.read_text())
     lik = r["likelihood"]
     for key in ("cpp_threads_1_evals_per_s", "cpp_threads_2_evals_per_s", "numpy_evals_per_s",
-                "samples_per_evaluation"):
+                "samples_per_evaluation", "preset_us_per_evaluation_per_core"):
         assert lik[key] > 0
+    assert lik["preset_over_paper"] > 0
     assert r["features_ms_per_frame"] > 0
     assert set(r["trackers"]) == {"pf", "apf", "psopf", "apsopf"}
     for t in r["trackers"].values():

@@ -139,10 +139,23 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     numpy_rate = numpy_poses / _median_seconds(lambda: log_likelihood(qn, body, scene.cameras, *maps),
                                                max(3, repeats // 5))
     terms = lik.terms(scene.pose)
+    # The preset's likelihood (the trackers'), against the paper's on one thread, alternating repeat by
+    # repeat so that the machine's load moves both alike.
+    paper, tracked = (st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**kw, threads=1))
+                      for kw in ({}, preset_likelihood(preset)))
+    paper.set_observation(obs), tracked.set_observation(obs)
+    seconds = {"paper": [], "preset": []}
+    for _ in range(repeats + 1):
+        for name, one in (("paper", paper), ("preset", tracked)):
+            t = time.perf_counter()
+            one.evaluate(q)
+            seconds[name].append(time.perf_counter() - t)
+    paper_s, preset_s = (float(np.median(seconds[k][1:])) for k in ("paper", "preset"))  # first: warm-up
     result["likelihood"] = {
         "cpp_threads_1_evals_per_s": rates[1], "cpp_threads_2_evals_per_s": rates[2], "numpy_evals_per_s": numpy_rate,
         "cpp_over_numpy_threads_1": rates[1] / numpy_rate, "threads_2_over_1": rates[2] / rates[1],
         "us_per_evaluation_per_core": 1e6 / rates[1],
+        "preset_us_per_evaluation_per_core": 1e6 * preset_s / poses, "preset_over_paper": preset_s / paper_s,
         "samples_per_evaluation": float(terms[:, 2].sum() + terms[:, 3].sum())}
 
     say("trackers")
