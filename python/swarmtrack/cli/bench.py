@@ -46,7 +46,8 @@ def run(args):
           f"{lik['cpp_threads_2_evals_per_s']:,.0f} on 2 (x{lik['threads_2_over_1']:.2f}); NumPy reference "
           f"{lik['numpy_evals_per_s']:,.0f} evals/s (C++ 1 thread x{lik['cpp_over_numpy_threads_1']:.0f}); "
           f"{lik['us_per_evaluation_per_core']:.1f} us per evaluation, {lik['samples_per_evaluation']:.0f} samples; "
-          f"the preset's likelihood {lik['preset_us_per_evaluation_per_core']:.2f} us (x{lik['preset_over_paper']:.2f})")
+          f"the preset's likelihood {lik['preset_us_per_evaluation_per_core']:.2f} us "
+          f"(x{lik['preset_over_paper']:.2f})")
     for name, t in r["trackers"].items():
         print(f"{name:7s} {t['fps_threads_1']:6.1f} fps on 1 thread, {t['fps_threads_2']:6.1f} on 2; search overhead "
               f"{100 * t['search_overhead_threads_1']:.1f}% / {100 * t['search_overhead_threads_2']:.1f}% of a frame "
