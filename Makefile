@@ -41,23 +41,32 @@ cpp-test: install
 SANITIZER_BUILD := -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DSWARMTRACK_TESTS=ON -DSWARMTRACK_PYTHON=OFF -DSWARMTRACK_BENCH=OFF -DSWARMTRACK_TEST_COMPILE_OPTIONS=-Og
 
+# A gtest binary run as two processes at once, one on each gtest filter (their run times about even: the
+# two longest tests apart), each one's output in a log printed after both; fails when either fails.
+# $(call two_processes,ENV AND LAUNCHER,BINARY,FILTER A,FILTER B)
+two_processes = $(1) $(2) --gtest_filter='$(strip $(3))' > $(2).a.log 2>&1 & a=$$!; \
+  $(1) $(2) --gtest_filter='$(strip $(4))' > $(2).b.log 2>&1 & b=$$!; \
+  status=0; wait $$a || status=1; wait $$b || status=1; cat $(2).a.log $(2).b.log; exit $$status
+
 # Every C++ test under AddressSanitizer and UndefinedBehaviorSanitizer (all of them touch buffers or
-# integer arithmetic; their inputs are small), in one process.
+# integer arithmetic; their inputs are small).
 test-sanitize: deps
 	cmake -S . -B build-asan $(SANITIZER_BUILD) -DSWARMTRACK_SANITIZE=ON
 	cmake --build build-asan -j $(JOBS) --target swarmtrack_tests
-	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build-asan/swarmtrack_tests
+	@$(call two_processes,ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1,build-asan/swarmtrack_tests,\
+	  FusedSearch*:BodyModel*,-FusedSearch*:BodyModel*)
 
 # The C++ tests that run threads (the pool, its shares and teams, the parallel searches and batches, the
 # extractor's pool) under ThreadSanitizer; without address-space randomisation, which TSan's memory
 # layout may not accept. Its binary (swarmtrack_thread_tests) holds only the test files these are in,
 # and the kernels once (portable): these tests compare thread counts, not kernel levels.
-TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:FusedSearch*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*:FrameReader*
+TSAN_TESTS := ThreadPool*:ThreadPoolChunks*:Shares*:Trackers.SameSeed*:BodyModel.BatchResults*:FeaturesExact.Extract*:FrameReader*
 test-tsan: deps
 	cmake -S . -B build-tsan $(SANITIZER_BUILD) -DCMAKE_CXX_FLAGS=-fsanitize=thread \
 	  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread -DSWARMTRACK_KERNEL_LEVELS=OFF
 	cmake --build build-tsan -j $(JOBS) --target swarmtrack_thread_tests
-	TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R build-tsan/swarmtrack_thread_tests --gtest_filter='$(TSAN_TESTS)'
+	@$(call two_processes,TSAN_OPTIONS=halt_on_error=1 setarch $$(uname -m) -R,build-tsan/swarmtrack_thread_tests,\
+	  FusedSearch*,$(TSAN_TESTS))
 
 # One worker per core (pytest-xdist, in the test extra); a file's tests stay on one worker, so its
 # module fixtures (a compared report, a tracked sequence) are built once.

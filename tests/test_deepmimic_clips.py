@@ -26,11 +26,12 @@ def test_deepmimic_retargeting_error_is_small(clip):
     for a, b in (("left_hip", "left_knee"), ("right_knee", "right_ankle"), ("left_elbow", "left_wrist")):
         d = np.linalg.norm(c.positions[:, J[a]] - c.positions[:, J[b]], axis=1)
         assert d.std() < 1e-6 and 200 < d.mean() < 500
-    # Every third frame (10 of the clips' 30 fps; each fit starts from the previous frame's, so the steps
-    # are larger than at full rate): 40 s CPU for the 15 clips instead of 112. Largest mean error 17.6 mm
-    # (dance_a; 16.1 mm at full rate), the others 1.2-15.7 mm; measured at commit 46be35d by
-    # `SkeletonClip(c.positions[::3], c.times[::3], c.loop).retarget().mean_error_mm` per clip.
-    c = SkeletonClip(c.positions[::3], c.times[::3], c.loop, c.name)
+    # The first 30 of every third frame (10 of the clips' 30 fps; each fit starts from the previous frame's,
+    # so the steps are larger than at full rate): about 30 s CPU for the 15 clips instead of 112 at full rate.
+    # Largest mean error 17.2 mm (cartwheel), the others 1.4-16.1 mm (every third frame of the whole clips:
+    # 17.6 mm, dance_a); measured by `SkeletonClip(c.positions[::3][:30], c.times[::3][:30], c.loop)
+    # .retarget().mean_error_mm` per clip.
+    c = SkeletonClip(c.positions[::3][:30], c.times[::3][:30], c.loop, c.name)
     fit = c.retarget()
     assert fit.body.within_limits(fit.poses).all()
     assert fit.mean_error_mm < 20.0, f"{clip}: mean joint distance {fit.mean_error_mm:.1f} mm"

@@ -97,3 +97,20 @@ def test_held_out_views_refuses_what_it_cannot_score(scene):
         held_out_views(views_subset(seq, [0, 1]), lambda s: truth)
     with pytest.raises(ValueError, match="distinct camera indices"):
         views_subset(seq, [0, 0])
+
+
+def test_views_share_the_learned_background_models():
+    # The subset's extractor is the whole sequence's, cut to its cameras: the same maps, nothing learned again.
+    from swarmtrack.synth.generate import make_sequence
+    seq = make_sequence(frames=2, backgrounds=3, width=200, height=150)
+    whole = seq.observation(1)
+    sub = views_subset(seq, [2, 0])
+    sub.backgrounds = None                   # so that learning them again would fail
+    fx = sub.feature_extractor()
+    assert fx.has_background(0) and fx.has_background(1)
+    part = sub.observation(1)
+    for i, c in enumerate([2, 0]):
+        assert np.array_equal(part.silhouette_map(i), whole.silhouette_map(c))
+        assert np.array_equal(part.edge_map(i), whole.edge_map(c))
+    with pytest.raises(ValueError, match="cameras: 4 out of range 0..3"):
+        seq.feature_extractor().views([1, 4])

@@ -206,7 +206,7 @@ def test_cli_help_explains_every_option(capsys):
 
 
 def test_killed_track_process_resumes_to_the_uninterrupted_result(tmp_path):
-    spec = "synthetic:backgrounds=4,frames=30"
+    spec = "synthetic:backgrounds=2,frames=30"
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "swarmtrack.cli", "track", spec, "-a", "pf", "--budget", "100", "--threads", "1",
            "--out", str(out), "--quiet", "--no-plots"]

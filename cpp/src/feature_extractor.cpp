@@ -44,7 +44,23 @@ FeatureExtractor::~FeatureExtractor() = default;
 
 void FeatureExtractor::learn_background(int camera, const std::vector<ImageView>& frames) {
   require(camera >= 0 && camera < cameras(), "learn_background: camera index out of range");
-  background_[camera] = std::make_unique<BackgroundModel>(frames, options_, *pool_);
+  background_[camera] = std::make_shared<const BackgroundModel>(frames, options_, *pool_);
+}
+
+FeatureExtractor::FeatureExtractor(const FeatureOptions& options,
+                                   std::vector<std::shared_ptr<const BackgroundModel>> background,
+                                   std::shared_ptr<ThreadPool> pool)
+    : options_(options), background_(std::move(background)), pool_(std::move(pool)) {
+  require(!background_.empty(), "feature extractor: need at least one camera");
+}
+
+FeatureExtractor FeatureExtractor::views(const std::vector<int>& cameras) const {
+  std::vector<std::shared_ptr<const BackgroundModel>> models;
+  for (int c : cameras) {
+    require(c >= 0 && c < this->cameras(), "views: camera " + std::to_string(c) + " out of range");
+    models.push_back(background_[c]);
+  }
+  return FeatureExtractor(options_, std::move(models), pool_);
 }
 
 const BackgroundModel& FeatureExtractor::background(int camera) const {

@@ -28,6 +28,11 @@ constexpr int kBudget = 150;
 #else
 constexpr int kBudget = 300;
 #endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr int kCullingPoses = 2000;
+#else
+constexpr int kCullingPoses = 20000;
+#endif
 
 namespace {
 
@@ -52,9 +57,10 @@ TEST(SelfIntersection, CullingGivesTheAnswerOfEveryPair) {
   std::mt19937_64 rng(5);
   Workspace ws;
   int intersecting = 0, total = 0;
-  // Uniform over the joint ranges (many limbs cross) and near the rest pose (few do).
+  // Uniform over the joint ranges (many limbs cross) and near the rest pose (few do); fewer poses under
+  // the sanitizers, which check the memory and arithmetic of the same code paths.
   for (int mode = 0; mode < 2; ++mode)
-    for (int k = 0; k < 20000; ++k) {
+    for (int k = 0; k < kCullingPoses; ++k) {
       PoseVector q = BodyModel::default_pose();
       for (int d = 6; d < kDof; ++d) {
         if (mode == 0) {

@@ -242,6 +242,10 @@ class FeatureExtractor:
         ...
     def learn_background(self, camera: typing.SupportsInt | typing.SupportsIndex, frames: typing.Any) -> None:
         ...
+    def views(self, cameras: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> FeatureExtractor:
+        """
+        an extractor of these cameras (indices, in this order) sharing this one's learned background models
+        """
     @property
     def options(self) -> FeatureOptions:
         ...

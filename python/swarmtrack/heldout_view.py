@@ -56,7 +56,7 @@ def views_subset(seq, views):
     if not views or any(not 0 <= v < n for v in views) or len(set(views)) != len(views):
         raise ValueError(f"views {views}: expected distinct camera indices in 0..{n - 1}")
     pick = lambda items: [items[v] for v in views]                     # noqa: E731
-    return dataclasses.replace(
+    subset = dataclasses.replace(
         seq, name=f"{seq.name} (cameras {', '.join(str(v + 1) for v in views)})",
         cameras=pick(seq.cameras),
         frames=lambda t: pick(seq.frames(t)),
@@ -65,6 +65,9 @@ def views_subset(seq, views):
         read_into=None,                                  # it would read every camera
         frame_files=None if seq.frame_files is None else (lambda t: _picked_files(seq.frame_files(t), pick)),
         metadata={**seq.metadata, "views": views})
+    # The background models learned for the whole sequence serve its views as they are.
+    subset._extractors = {key: fx.views(views) for key, fx in (seq._extractors or {}).items()}
+    return subset
 
 
 def _picked_files(files, pick):

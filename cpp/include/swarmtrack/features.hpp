@@ -99,6 +99,10 @@ class FeatureExtractor {
   void learn_background(int camera, const std::vector<ImageView>& frames);
   bool has_background(int camera) const { return background_.at(camera) != nullptr; }
   const BackgroundModel& background(int camera) const;
+  // An extractor of the given cameras of this one, in that order, with the same options, threads and
+  // learned background models (shared: a model does not change once learned), so a subset of the views
+  // (a held-out-view track) does not learn them again.
+  FeatureExtractor views(const std::vector<int>& cameras) const;
 
   // All cameras of one frame. masks: per camera a ready-made foreground mask (non-zero = foreground)
   // or nullptr to classify with the learned background model.
@@ -119,11 +123,13 @@ class FeatureExtractor {
                     BmpRead* why = nullptr) const;
 
  private:
+  FeatureExtractor(const FeatureOptions& options, std::vector<std::shared_ptr<const BackgroundModel>> background,
+                   std::shared_ptr<ThreadPool> pool);
   // One camera's maps from its decoded image and mask (nullptr: the background model), on this thread.
   void extract_camera(int camera, const ImageView& image, const std::uint8_t* mask, FeatureMaps& maps) const;
 
   FeatureOptions options_;
-  std::vector<std::unique_ptr<BackgroundModel>> background_;
+  std::vector<std::shared_ptr<const BackgroundModel>> background_;
   std::shared_ptr<ThreadPool> pool_;  // ThreadPool::shared
   // extract_files' images between its two batches (read, then edge maps), one per camera; the mutex makes
   // concurrent calls take turns with them.

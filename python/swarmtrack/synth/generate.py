@@ -56,6 +56,9 @@ def _motion(motion, frames, fps, seed, subject_variation):
                                    "clip_frames": int(len(clip.positions)), "clip_fps": float(clip.fps)}
 
 
+RENDER_CACHE_BYTES = 128 << 20   # rendered frames kept per sequence
+
+
 def make_sequence(frames=200, seed=0, motion="walk-circle", noise="medium", backgrounds=20, colour=False,
                   cameras=None, n_cameras=4, width=644, height=488, fps=60.0, name=None,
                   subject_variation=1.0, true_masks=False) -> Sequence:
@@ -81,7 +84,10 @@ def make_sequence(frames=200, seed=0, motion="walk-circle", noise="medium", back
     renderer = Renderer(cams, subject, room, nuisance, seed=seed, colour=colour)
     limb_frames = body.limb_frames(poses)
 
-    @functools.lru_cache(maxsize=2)
+    # Every run over the sequence (a comparison's cells, a resumed track) renders it again unless it is kept;
+    # short sequences are kept whole, long ones frame by frame as before.
+    frame_bytes = sum(c.width * c.height * (4 if colour else 2) for c in cams)   # image and silhouette
+    @functools.lru_cache(maxsize=max(2, RENDER_CACHE_BYTES // frame_bytes))
     def rendered(t):
         return renderer.render(limb_frames[t], t, fps)
 
