@@ -5,7 +5,7 @@ import pytest
 from swarmtrack import experiments as E
 from swarmtrack.tracking import ConfigMismatch, poses_of
 
-SPEC = "synthetic:backgrounds=4,frames=4"
+SPEC = "synthetic:backgrounds=4,frames=4,height=244,width=322"
 SMALL = dict(seeds=2, budget=60)
 
 
@@ -97,8 +97,8 @@ def test_executor_names():
 def test_sweep_cells():
     robust = E.robustness_cells(SPEC, [0.0, 1.5], algorithms=["pf", "apf"], seeds=2, budget=60)
     assert len(robust) == 8 and {c.group for c in robust} == {"noise-0", "noise-1.5"}
-    assert {c.dataset for c in robust} == {"synthetic:backgrounds=4,frames=4,noise=0",
-                                          "synthetic:backgrounds=4,frames=4,noise=1.5"}
+    assert {c.dataset for c in robust} == {"synthetic:backgrounds=4,frames=4,height=244,noise=0,width=322",
+                                          "synthetic:backgrounds=4,frames=4,height=244,noise=1.5,width=322"}
     curve = E.budget_cells(SPEC, [250, 4000], algorithms=["apsopf"], seeds=[3, 4])
     assert [(c.budget, c.seed) for c in curve] == [(250, 3), (250, 4), (4000, 3), (4000, 4)]
     assert len({c.name for c in robust + curve}) == len(robust + curve)

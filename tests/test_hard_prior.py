@@ -103,7 +103,7 @@ def test_start_pose_error_says_what_lets_the_run_go_on(body):
 
 @pytest.fixture(scope="module")
 def bad_start_folder(tmp_path_factory):
-    seq = dataspec.open_dataset("synthetic:backgrounds=4,frames=3")
+    seq = dataspec.open_dataset("synthetic:backgrounds=4,frames=3,height=244,width=322")
     folder = ours.write(seq, tmp_path_factory.mktemp("bad-start") / "seq")
     write_poses(folder / "InitialPose.txt", forearm_in_torso(seq.body))
     return folder

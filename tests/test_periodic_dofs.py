@@ -185,7 +185,7 @@ def test_fix_initial_leaves_a_periodic_heading_where_it_is(body):
 def test_track_marks_periodic_dofs_and_says_so_in_its_configuration(capsys, tmp_path):
     from swarmtrack.cli import main
     from swarmtrack.tracking import load_result
-    spec = "synthetic:backgrounds=4,frames=3"
+    spec = "synthetic:backgrounds=4,frames=3,height=244,width=322"
     out = tmp_path / "r"
     assert main(["track", spec, "-a", "apsopf", "--budget", "100", "--periodic-dofs", "2,1", "--out", str(out),
                  "--no-plots", "--quiet"]) == 0

@@ -15,7 +15,7 @@ from swarmtrack.cli import main
 from swarmtrack.tracking import poses_of
 
 FRAMES = 5
-SPEC = f"synthetic:backgrounds=4,frames={FRAMES}"
+SPEC = f"synthetic:backgrounds=4,frames={FRAMES},height=244,width=322"
 
 
 @pytest.fixture(scope="module")

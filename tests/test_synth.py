@@ -19,8 +19,9 @@ def small_seq():
 
 
 def test_same_seed_same_sequence_in_any_order():
-    a = make_sequence(frames=4, seed=3, noise=1.0, backgrounds=2)
-    b = make_sequence(frames=4, seed=3, noise=1.0, backgrounds=2)
+    small = dict(width=322, height=244)   # the same renderer at a quarter of the pixels
+    a = make_sequence(frames=4, seed=3, noise=1.0, backgrounds=2, **small)
+    b = make_sequence(frames=4, seed=3, noise=1.0, backgrounds=2, **small)
     # Render b backwards: a frame's images must not depend on what was rendered before.
     for t in (3, 2, 1, 0):
         for ia, ib in zip(a.images(t), b.images(t)):
@@ -28,7 +29,7 @@ def test_same_seed_same_sequence_in_any_order():
     np.testing.assert_array_equal(a.ground_truth.poses, b.ground_truth.poses)
     np.testing.assert_array_equal(a.background_images(1), b.background_images(1))
     np.testing.assert_array_equal(a.motion_prior.max_abs_diff, b.motion_prior.max_abs_diff)
-    c = make_sequence(frames=4, seed=4, noise=1.0, backgrounds=2)
+    c = make_sequence(frames=4, seed=4, noise=1.0, backgrounds=2, **small)
     assert not np.array_equal(a.images(0)[0], c.images(0)[0])
     assert not np.allclose(a.ground_truth.poses, c.ground_truth.poses)
 

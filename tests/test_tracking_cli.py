@@ -16,7 +16,7 @@ from swarmtrack.cli import main
 from swarmtrack.datasets import GroundTruth
 from swarmtrack.tracking import ConfigMismatch, poses_of, track_sequence
 
-SPEC = "synthetic:backgrounds=4,frames=6"
+SPEC = "synthetic:backgrounds=4,frames=6,height=244,width=322"
 FAST = dict(budget=100, threads=1, progress=False)
 
 
@@ -163,6 +163,7 @@ def test_cli_bad_input_is_one_line_exit_2(capsys, tmp_path):
     assert "unknown algorithm" in _one_line_error(capsys, ["compare", SPEC, "--algorithms", "pf,nope", "--out", out])
     assert "executor" in _one_line_error(capsys, ["compare", SPEC, "--executor", "slurm", "--out", out])
     assert "synthetic" in _one_line_error(capsys, ["compare", SPEC + ",colour=1,bogus=2", "--out", out])
+    assert "at least 32 x 32" in _one_line_error(capsys, ["track", "synthetic:width=8", "-a", "pf", "--out", out])
     assert not (tmp_path / "r").exists()          # nothing was started
 
 
@@ -206,7 +207,7 @@ def test_cli_help_explains_every_option(capsys):
 
 
 def test_killed_track_process_resumes_to_the_uninterrupted_result(tmp_path):
-    spec = "synthetic:backgrounds=2,frames=30"
+    spec = "synthetic:backgrounds=2,frames=30,height=244,width=322"
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "swarmtrack.cli", "track", spec, "-a", "pf", "--budget", "100", "--threads", "1",
            "--out", str(out), "--quiet", "--no-plots"]

@@ -4,7 +4,8 @@ A spec is either a path (any layout `swarmtrack.datasets.load` knows, with optio
 HumanEva subject/action/trial) or the built-in synthetic default:
 
     synthetic                               the default walk (swarmtrack.synth.generate.default_sequence)
-    synthetic:frames=60,noise=hard,seed=0   the same with other settings (frames, seed, noise, colour, backgrounds)
+    synthetic:frames=60,noise=hard,seed=0   the same with other settings (frames, seed, noise, colour,
+                                            backgrounds, width, height: the images' size)
 
 Sequences are opened once per process and kept (the background models they learn are the expensive part).
 """
@@ -19,7 +20,7 @@ from swarmtrack.errors import FormatError
 SYNTHETIC = "synthetic"
 # The built-in default's settings for the demo and for a bare "synthetic"; see default_sequence.
 SYNTHETIC_KEYS = {"frames": int, "seed": int, "noise": str, "colour": lambda s: s.lower() in ("1", "true", "yes"),
-                  "backgrounds": int}
+                  "backgrounds": int, "width": int, "height": int}
 
 
 def is_synthetic(spec) -> bool:

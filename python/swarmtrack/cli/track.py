@@ -16,7 +16,7 @@ DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1
 EPILOG = """\
 DATASET is a folder in any supported layout (a `swarmtrack synth` sequence, Brown/PARSEC, a HumanEva root
 with --subject/--action/--trial or --partition) or the built-in synthetic default: `synthetic` or e.g.
-`synthetic:frames=60,noise=hard,seed=0` (keys frames, seed, noise, colour, backgrounds).
+`synthetic:frames=60,noise=hard,seed=0` (keys frames, seed, noise, colour, backgrounds, width, height).
 
 RESULT_DIR receives result.json (per-frame errors, iterations, evaluations, timings; mean errors; the
 configuration), poses.txt (Brown layout: the weighted-mean pose per frame), best_poses.txt, error.png,

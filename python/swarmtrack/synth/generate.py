@@ -74,6 +74,8 @@ def make_sequence(frames=200, seed=0, motion="walk-circle", noise="medium", back
     if int(backgrounds) < 0:
         raise ValueError(f"backgrounds: expected zero or more, got {backgrounds}")
     level = parse_noise(noise)
+    if cameras is None and (int(width) < 32 or int(height) < 32):
+        raise ValueError(f"width, height: expected at least 32 x 32 pixels, got {width} x {height}")
     if fps <= 0:
         raise ValueError(f"fps: expected a positive number, got {fps}")
     cams = default_rig(n_cameras, width, height) if cameras is None else list(cameras)
@@ -126,8 +128,9 @@ def make_sequence(frames=200, seed=0, motion="walk-circle", noise="medium", back
 
 
 @functools.lru_cache(maxsize=4)
-def default_sequence(frames=200, seed=0, noise="hard", colour=False, backgrounds=20) -> Sequence:
+def default_sequence(frames=200, seed=0, noise="hard", colour=False, backgrounds=20, width=644,
+                     height=488) -> Sequence:
     """The built-in default (used by `make demo`): the 4-camera walk in a circle, generated on the fly and
-    kept in memory for the process."""
+    kept in memory for the process; width x height: the images' size (the rig's cameras scaled to it)."""
     return make_sequence(frames=frames, seed=seed, motion="walk-circle", noise=noise, colour=colour,
-                         backgrounds=backgrounds, name=f"synthetic-default-seed{seed}")
+                         backgrounds=backgrounds, width=width, height=height, name=f"synthetic-default-seed{seed}")
