@@ -112,5 +112,8 @@ def test_views_share_the_learned_background_models():
     for i, c in enumerate([2, 0]):
         assert np.array_equal(part.silhouette_map(i), whole.silhouette_map(c))
         assert np.array_equal(part.edge_map(i), whole.edge_map(c))
+    one_thread = seq.feature_extractor().views([3, 1], threads=1).extract([seq.images(1)[3], seq.images(1)[1]])
+    assert np.array_equal(one_thread.edge_map(1), whole.edge_map(1))
+    assert np.array_equal(one_thread.silhouette_map(0), whole.silhouette_map(3))
     with pytest.raises(ValueError, match="cameras: 4 out of range 0..3"):
         seq.feature_extractor().views([1, 4])

@@ -121,7 +121,7 @@ void bind_features(py::module_& m) {
         py::gil_scoped_release release;
         e.core.learn_background(c, views);
       }, py::arg("camera"), py::arg("frames"))
-      .def("views", [](const Extractor& e, const std::vector<int>& cameras) {
+      .def("views", [](const Extractor& e, const std::vector<int>& cameras, int threads) {
         std::vector<std::pair<int, int>> sizes;
         for (int c : cameras) {
           if (c < 0 || c >= e.core.cameras())
@@ -129,9 +129,10 @@ void bind_features(py::module_& m) {
                                   std::to_string(e.core.cameras() - 1));
           sizes.push_back(e.sizes[c]);
         }
-        return new Extractor{e.core.views(cameras), sizes};
-      }, py::arg("cameras"),
-           "an extractor of these cameras (indices, in this order) sharing this one's learned background models")
+        return new Extractor{e.core.views(cameras, threads), sizes};
+      }, py::arg("cameras"), py::arg("threads") = -1,
+           "an extractor of these cameras (indices, in this order) sharing this one's learned background "
+           "models; threads: of its pool (-1: this one's, 0: one per core)")
       .def("has_background", [](const Extractor& e, int c) { return e.core.has_background(c); })
       .def("background_model", [](const Extractor& e, int c) {
         const BackgroundModel& b = e.core.background(c);

@@ -54,13 +54,13 @@ FeatureExtractor::FeatureExtractor(const FeatureOptions& options,
   require(!background_.empty(), "feature extractor: need at least one camera");
 }
 
-FeatureExtractor FeatureExtractor::views(const std::vector<int>& cameras) const {
+FeatureExtractor FeatureExtractor::views(const std::vector<int>& cameras, int threads) const {
   std::vector<std::shared_ptr<const BackgroundModel>> models;
   for (int c : cameras) {
     require(c >= 0 && c < this->cameras(), "views: camera " + std::to_string(c) + " out of range");
     models.push_back(background_[c]);
   }
-  return FeatureExtractor(options_, std::move(models), pool_);
+  return FeatureExtractor(options_, std::move(models), threads < 0 ? pool_ : ThreadPool::shared(threads));
 }
 
 const BackgroundModel& FeatureExtractor::background(int camera) const {

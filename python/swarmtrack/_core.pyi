@@ -242,9 +242,9 @@ class FeatureExtractor:
         ...
     def learn_background(self, camera: typing.SupportsInt | typing.SupportsIndex, frames: typing.Any) -> None:
         ...
-    def views(self, cameras: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> FeatureExtractor:
+    def views(self, cameras: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], threads: typing.SupportsInt | typing.SupportsIndex = -1) -> FeatureExtractor:
         """
-        an extractor of these cameras (indices, in this order) sharing this one's learned background models
+        an extractor of these cameras (indices, in this order) sharing this one's learned background models; threads: of its pool (-1: this one's, 0: one per core)
         """
     @property
     def options(self) -> FeatureOptions:

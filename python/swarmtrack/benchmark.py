@@ -119,10 +119,11 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
 
     say("features")
     features, extractors = {}, {}
+    learned = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=2)
+    for c, bg in enumerate(scene.backgrounds):  # learned once, used by every timing below
+        learned.learn_background(c, bg)
     for threads in (1, 2):
-        fx = extractors[threads] = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras], threads=threads)
-        for c, bg in enumerate(scene.backgrounds):  # learned once, used by every timing below
-            fx.learn_background(c, bg)
+        fx = extractors[threads] = learned.views(range(len(scene.cameras)), threads=threads)
         features[threads] = _median_seconds(lambda: fx.extract(scene.images), repeats) * 1e3
         obs = fx.extract(scene.images)
     result["features_ms_per_frame"] = features[1]

@@ -99,10 +99,10 @@ class FeatureExtractor {
   void learn_background(int camera, const std::vector<ImageView>& frames);
   bool has_background(int camera) const { return background_.at(camera) != nullptr; }
   const BackgroundModel& background(int camera) const;
-  // An extractor of the given cameras of this one, in that order, with the same options, threads and
-  // learned background models (shared: a model does not change once learned), so a subset of the views
-  // (a held-out-view track) does not learn them again.
-  FeatureExtractor views(const std::vector<int>& cameras) const;
+  // An extractor of the given cameras of this one, in that order, with the same options and learned
+  // background models (shared: a model does not change once learned), so a subset of the views (a
+  // held-out-view track) or another thread count does not learn them again; threads < 0: this one's.
+  FeatureExtractor views(const std::vector<int>& cameras, int threads = -1) const;
 
   // All cameras of one frame. masks: per camera a ready-made foreground mask (non-zero = foreground)
   // or nullptr to classify with the learned background model.
