@@ -24,7 +24,7 @@ using namespace swarmtrack;
 // Under ThreadSanitizer (make test-tsan) a smaller budget: the same shares, claims and barriers, with
 // fewer of its ~10x slower evaluations (every assertion below also holds at it: checked in Release).
 #ifdef __SANITIZE_THREAD__
-constexpr int kBudget = 150;
+constexpr int kBudget = 100;
 #else
 constexpr int kBudget = 300;
 #endif

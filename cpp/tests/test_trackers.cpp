@@ -46,7 +46,7 @@ TEST(Apf, BetaGivesTheSurvivalRate) {
 // Under ThreadSanitizer (make test-tsan) a smaller budget: the same shares, claims and barriers, with
 // fewer of its ~10x slower evaluations (every assertion below also holds at it: checked in Release).
 #ifdef __SANITIZE_THREAD__
-constexpr int kBudget = 120;
+constexpr int kBudget = 80;
 #else
 constexpr int kBudget = 400;
 #endif
