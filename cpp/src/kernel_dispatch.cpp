@@ -42,11 +42,6 @@ Variant for_level(int level) {
 }
 #undef SWARMTRACK_VARIANT
 
-const Variant& chosen() {
-  static const Variant v = for_level(cpu_x86_level());
-  return v;
-}
-
 }  // namespace kernels
 
 using kernels::chosen;

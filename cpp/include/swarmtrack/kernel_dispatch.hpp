@@ -19,6 +19,7 @@
 #include "swarmtrack/sample_sum_kernels.hpp"
 #include "swarmtrack/search_kernels.hpp"
 #include "swarmtrack/self_intersection_kernels.hpp"
+#include "swarmtrack/simd.hpp"
 
 namespace swarmtrack::kernels {
 
@@ -56,7 +57,12 @@ struct Variant {
 // The variants compiled for a level (2 to 4; below 2 gives level 2's, the baseline of the build). Only a
 // level the CPU supports may be called.
 Variant for_level(int level);
-// The table every dispatched kernel uses: for_level(cpu_x86_level()).
-const Variant& chosen();
+// The table every dispatched kernel uses: for_level(cpu_x86_level()). Inline, as it is looked up on hot
+// paths (each camera's sample sums of every evaluation): a guard check, not a call. No per-level kernel
+// file includes this header, so every copy of it is compiled for the build's baseline level.
+inline const Variant& chosen() {
+  static const Variant v = for_level(cpu_x86_level());
+  return v;
+}
 
 }  // namespace swarmtrack::kernels

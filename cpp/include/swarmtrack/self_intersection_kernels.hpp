@@ -8,11 +8,13 @@
 // come as a plain struct built once with the BodyModel (self_intersection.cpp), the workspaces as doubles.
 #pragma once
 
+#include "swarmtrack/kinematics_kernels.hpp"
+
 namespace swarmtrack::self_intersection_kernels {
 
 constexpr int kLimbs = 10;  // types.hpp's kLimbs
 constexpr int kMaxPairs = kLimbs * (kLimbs - 1) / 2;
-constexpr int kWorkspaceDoubles = 10 * 12 + 16 * 3;  // a Workspace as doubles (kinematics_kernels.hpp)
+using kinematics_kernels::kWorkspaceDoubles;  // a Workspace as doubles
 
 // What the lanes need of a BodyModel, per limb l: its cone's length, how much its axis box grows, and
 // its inscribed radius scale * (bottom + t * slope) at axis fraction t.
