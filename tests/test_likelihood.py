@@ -147,6 +147,70 @@ def test_foreground_term_charges_foreground_the_model_leaves_uncovered(scene, ob
     assert np.all(t_small[:, 4] > truth[:, 4] + 0.3)
 
 
+def _with_keypoints(scene, observation, body, pose, shift_px, rng):
+    """A copy of observation with keypoints near pose's projected joints: a different subset of joints and
+    confidences per camera, camera 3 without any."""
+    obs = st.Observation(*_maps(observation, 4))
+    joints = np.asarray(body.joint_centres(pose[None]))[0]
+    keypoints = []
+    for c, cam in enumerate(scene.cameras):
+        uv, _ = cam.project(joints)
+        picked = np.flatnonzero(rng.random(len(joints)) < 0.7) if c < 3 else np.zeros(0, int)
+        noise = rng.normal(size=(len(picked), 2)) * shift_px
+        keypoints.append(np.column_stack([picked, uv[picked] + noise, rng.uniform(0.3, 1.0, len(picked))]))
+    obs.set_keypoints(keypoints)
+    return obs, keypoints
+
+
+def test_keypoint_term_matches_reference(scene, observation, body):
+    rng = np.random.default_rng(4)
+    obs, keypoints = _with_keypoints(scene, observation, body, scene.pose, 6.0, rng)
+    options = dict(keypoint_weight=0.8, keypoint_sigma_px=5.0, foreground_weight=0.5)
+    lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options))
+    lik.set_observation(obs)
+    poses = np.concatenate([_perturbed(body, scene.pose, rng, 60, 3.0), _perturbed(body, scene.pose, rng, 20, 30.0)])
+    ref, terms = log_likelihood(poses, body, scene.cameras, *_maps(obs, 4), keypoints=keypoints, return_terms=True,
+                                **options)
+    np.testing.assert_allclose(lik.evaluate(poses), ref, rtol=0, atol=1e-9)
+    for i in (0, 70):
+        np.testing.assert_allclose(lik.terms(poses[i]), terms[i], atol=1e-9)
+    assert np.all(terms[:, 3, 5] == 0) and np.all(terms[:, :3, 5] > 0)   # camera 3 has no keypoints
+
+
+def test_keypoint_term_draws_the_joints_to_the_detections(scene, observation, body):
+    rng = np.random.default_rng(5)
+    obs, _ = _with_keypoints(scene, observation, body, scene.pose, 0.0, rng)
+    on = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(keypoint_weight=1.0))
+    off = st.Likelihood(body, scene.cameras)
+    for lik in (on, off):
+        lik.set_observation(obs)
+    assert np.all(off.terms(scene.pose)[:, 5] == 0)                     # off by default
+    np.testing.assert_array_equal(on.terms(scene.pose)[:, :5], off.terms(scene.pose)[:, :5])
+    assert np.all(on.terms(scene.pose)[:, 5] < 1e-12)                   # keypoints exactly on the joints
+    moved = scene.pose.copy()
+    moved[3] += 150.0                                                    # the whole body 150 mm along x
+    assert np.all(on.terms(moved)[:3, 5] > 0.3)
+    # The extractor's observations come without keypoints, also when one is recycled.
+    fx = st.FeatureExtractor([(c.width, c.height) for c in scene.cameras])
+    for c, bg in enumerate(scene.backgrounds):
+        fx.learn_background(c, bg)
+    assert fx.extract(scene.images, out=obs) is obs and obs.keypoints is None
+
+
+@pytest.mark.parametrize("keypoints, message", [
+    ([np.array([[16, 1.0, 2.0, 0.5]])] * 4, r"keypoints\[0\]: row 0: the joint must be an index in 0..15"),
+    ([np.array([[1.5, 1.0, 2.0, 0.5]])] * 4, r"keypoints\[0\]: row 0: the joint must be an index"),
+    ([np.array([[1, 1.0, 2.0, 0.0]])] * 4, r"keypoints\[0\]: row 0: the confidence must be in \(0, 1\]"),
+    ([np.array([[1, np.nan, 2.0, 0.5]])] * 4, r"keypoints\[0\].*NaN"),
+    ([np.zeros((0, 4))] * 3, r"expected one array per camera \(4\), got 3"),
+    ([np.zeros((2, 3))] * 4, r"keypoints\[0\]: expected shape \(n, 4\)"),
+])
+def test_bad_keypoints_are_refused_with_their_place(observation, keypoints, message):
+    obs = st.Observation(*_maps(observation, 4))
+    with pytest.raises(ValueError, match=message):
+        obs.set_keypoints(keypoints)
+
+
 def test_results_do_not_depend_on_thread_count(scene, observation, body):
     poses = _perturbed(body, scene.pose, np.random.default_rng(2), 1000, 5.0)
     out = []

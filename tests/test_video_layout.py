@@ -149,3 +149,36 @@ def test_person_masks_are_added_to_the_subject_masks():
     both = pose2sim.WithPersonMasks(Subject(), person)
     np.testing.assert_array_equal(both(0)[0], [[0, 255], [255, 0]])
     np.testing.assert_array_equal(both.position(0), [1, 2, 3])   # the rest is the subject masks'
+
+
+def test_keypoints_come_from_the_detector_when_asked(tmp_path, synthetic, monkeypatch):
+    from swarmtrack import keypoints as kp
+    from swarmtrack.joint_keypoints import LIMB_JOINTS
+    root = _write_project(tmp_path / "proj", synthetic)
+    calls = []
+
+    def fake_detect(frames, cameras, n_frames=None, keep_masks=True, **_):
+        calls.append(keep_masks)
+        V = len(cameras)
+        conf = np.zeros((V, n_frames, 33))
+        conf[:, :, list(LIMB_JOINTS.values())] = 0.9
+        uv = np.full((V, n_frames, 33, 2), 50.0)
+        return kp.Keypoints2D(uv, conf, np.ones((V, n_frames)), np.zeros((V, n_frames), bool))
+
+    monkeypatch.setattr(kp, "detect_keypoints", fake_detect)
+    monkeypatch.setattr(pose2sim, "keypoints_available", lambda: True)
+    loaded = pose2sim.load(root, scale=1.0, refine=False, keypoints=True)
+    assert calls == [False] and loaded.keypoints is not None
+    assert loaded.metadata["keypoints"]["found_share"] == 1.0
+    assert len(loaded.observation(1).keypoints) == len(loaded.cameras)
+    assert pose2sim.load(root, scale=1.0, refine=False, keypoints=False).keypoints is None
+
+
+def test_asking_for_keypoints_without_the_models_is_one_line(tmp_path, synthetic, monkeypatch, capsys):
+    from swarmtrack.cli import main
+    root = _write_project(tmp_path / "proj", synthetic)
+    monkeypatch.setattr(pose2sim, "keypoints_available", lambda: False)
+    assert main(["track", str(root), "-a", "apsopf", "--keypoints", "--out", str(tmp_path / "r"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "swarmtrack fetch-models" in err[0] and "--keypoints" in err[0]
+    assert not (tmp_path / "r").exists()

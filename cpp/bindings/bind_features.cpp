@@ -2,14 +2,17 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "arrays.hpp"
 #include "extractor.hpp"
 #include "options.hpp"
+#include "swarmtrack/body_model.hpp"
 #include "swarmtrack/features.hpp"
 
 namespace py = pybind11;
@@ -88,6 +91,46 @@ void bind_features(py::module_& m) {
            py::arg("edge_maps"), py::arg("silhouette_maps"),
            "From ready-made uint8 maps (255 = edge / foreground), one (H, W) array per camera.")
       .def_property_readonly("cameras", [](const Observation& o) { return o.cameras.size(); })
+      .def("set_keypoints", [](Observation& o, const py::handle& per_camera) {
+        std::vector<std::vector<Keypoint>> all;
+        if (!per_camera.is_none()) {
+          const py::list cams(py::reinterpret_borrow<py::object>(per_camera));
+          if (cams.size() != o.cameras.size())
+            throw py::value_error("set_keypoints: keypoints: expected one array per camera (" +
+                                  std::to_string(o.cameras.size()) + "), got " + std::to_string(cams.size()));
+          for (std::size_t c = 0; c < cams.size(); ++c) {
+            const std::string name = "keypoints[" + std::to_string(c) + "]";
+            const auto a = checked_matrix(cams[c], name.c_str(), 4, true);
+            std::vector<Keypoint> ks;
+            for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+              const double joint = a.at(i, 0), confidence = a.at(i, 3);
+              if (joint != std::floor(joint) || joint < 0 || joint >= kJoints)
+                throw py::value_error(name + ": row " + std::to_string(i) + ": the joint must be an index in 0.." +
+                                      std::to_string(kJoints - 1) + " (swarmtrack.body.JOINT_NAMES)");
+              if (!(confidence > 0 && confidence <= 1))
+                throw py::value_error(name + ": row " + std::to_string(i) + ": the confidence must be in (0, 1]");
+              ks.push_back({static_cast<int>(joint), a.at(i, 1), a.at(i, 2), confidence});
+            }
+            all.push_back(std::move(ks));
+          }
+        }
+        o.keypoints = std::move(all);
+      }, py::arg("keypoints"),
+         "2D keypoints per camera, for the likelihood's keypoint term: a list of one (k, 4) array per camera, rows "
+         "(joint index, u, v, confidence in (0, 1]); None removes them. FeatureExtractor.extract clears them.")
+      .def_property_readonly("keypoints", [](const Observation& o) -> py::object {
+        if (o.keypoints.empty()) return py::none();
+        py::list cams;
+        for (const auto& ks : o.keypoints) {
+          py::array_t<double> a({static_cast<py::ssize_t>(ks.size()), py::ssize_t{4}});
+          for (std::size_t i = 0; i < ks.size(); ++i) {
+            double* row = a.mutable_data(static_cast<py::ssize_t>(i), 0);
+            row[0] = ks[i].joint, row[1] = ks[i].u, row[2] = ks[i].v, row[3] = ks[i].confidence;
+          }
+          cams.append(a);
+        }
+        return cams;
+      }, "the keypoints set_keypoints gave (one (k, 4) array per camera), or None")
       .def("edge_map", [](const Observation& o, int c) {
         const auto& f = o.cameras.at(c);
         return map_array(f.edge, f.width, f.height);

@@ -25,6 +25,8 @@ void bind_likelihood(py::module_& m) {
         .field<double>("foreground_weight", [](LikelihoodOptions& o) -> double& { return o.foreground_weight; })
         .field<double>("foreground_grid_px", [](LikelihoodOptions& o) -> double& { return o.foreground_grid_px; })
         .field<int>("foreground_points", [](LikelihoodOptions& o) -> int& { return o.foreground_points; })
+        .field<double>("keypoint_weight", [](LikelihoodOptions& o) -> double& { return o.keypoint_weight; })
+        .field<double>("keypoint_sigma_px", [](LikelihoodOptions& o) -> double& { return o.keypoint_sigma_px; })
         .field<int>("threads", [](LikelihoodOptions& o) -> int& { return o.threads; });
     b.finish([](const LikelihoodOptions& o) { o.validate(); });
   }
@@ -52,7 +54,8 @@ void bind_likelihood(py::module_& m) {
         py::array_t<double> out({static_cast<py::ssize_t>(l.cameras()), py::ssize_t{Likelihood::kTermColumns}});
         l.terms(q.data(), out.mutable_data());
         return out;
-      }, py::arg("pose"), "(cameras, 5): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term)")
+      }, py::arg("pose"), "(cameras, 6): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term), "
+         "w_k (the keypoint term)")
       .def("sample_points", [](const Likelihood& l, const py::handle& pose) {
         const Eigen::VectorXd q = checked_vector(pose, "pose", kDof);
         const SamplePoints s = l.sample_points(q.data());

@@ -92,6 +92,7 @@ void FeatureExtractor::extract(const std::vector<ImageView>& images, const std::
     }
   }
   obs.cameras.resize(images.size());
+  obs.keypoints.clear();  // a recycled observation's keypoints were another frame's
   // One task per camera: the maps of different cameras are independent.
   pool_->run(images.size(), [&](std::size_t begin, std::size_t end, int) {
     for (std::size_t c = begin; c < end; ++c) extract_camera(static_cast<int>(c), images[c], masks[c], obs.cameras[c]);
@@ -134,6 +135,7 @@ int FeatureExtractor::extract_files(const std::vector<FrameFiles>& files, int ma
   std::lock_guard<std::mutex> lock(files_mutex_);
   const std::size_t C = files.size();
   obs.cameras.resize(C);
+  obs.keypoints.clear();
   file_images_.resize(C);
   for (std::size_t c = 0; c < C; ++c) {
     const std::size_t P = static_cast<std::size_t>(files[c].width) * files[c].height;

@@ -19,7 +19,7 @@ struct NoSink {
   static constexpr bool kRecords = false;
   void edge(int, int, double, double, bool) {}
   void silhouette(int, int, double, double, bool) {}
-  void camera(int, double, double, double, double, double) {}
+  void camera(int, double, double, double, double, double, double) {}
 };
 
 struct RecordingSink {
@@ -37,9 +37,9 @@ struct RecordingSink {
     points.silhouette[c][l].push_back(u), points.silhouette[c][l].push_back(v);
     points.silhouette_used[c][l].push_back(used);
   }
-  void camera(int c, double we, double ws, double ne, double ns, double wf) {
+  void camera(int c, double we, double ws, double ne, double ns, double wf, double wk) {
     double* t = &terms[Likelihood::kTermColumns * c];
-    t[0] = we, t[1] = ws, t[2] = ne, t[3] = ns, t[4] = wf;
+    t[0] = we, t[1] = ws, t[2] = ne, t[3] = ns, t[4] = wf, t[5] = wk;
   }
 };
 
@@ -206,6 +206,10 @@ void LikelihoodOptions::validate() const {
     throw std::invalid_argument("foreground_grid_px must be >= 1, got " + std::to_string(foreground_grid_px));
   if (foreground_points < 1)
     throw std::invalid_argument("foreground_points must be >= 1, got " + std::to_string(foreground_points));
+  if (!(std::isfinite(keypoint_weight) && keypoint_weight >= 0))
+    throw std::invalid_argument("keypoint_weight must be finite and >= 0, got " + std::to_string(keypoint_weight));
+  if (!(std::isfinite(keypoint_sigma_px) && keypoint_sigma_px > 0))
+    throw std::invalid_argument("keypoint_sigma_px must be finite and > 0, got " + std::to_string(keypoint_sigma_px));
   for (const auto& [name, exponent] : {std::pair{"edge_cost_exponent", edge_cost_exponent},
                                        std::pair{"silhouette_cost_exponent", silhouette_cost_exponent}})
     if (!(std::isfinite(exponent) && exponent > 0 && exponent <= 16))
@@ -288,6 +292,17 @@ void Likelihood::set_observation(std::shared_ptr<const Observation> obs) {
                                   std::to_string(m.width) + "x" + std::to_string(m.height) + ", camera is " +
                                   std::to_string(p.width) + "x" + std::to_string(p.height));
   }
+  if (!obs->keypoints.empty()) {
+    if (static_cast<int>(obs->keypoints.size()) != cameras())
+      throw std::invalid_argument("set_observation: keypoints for " + std::to_string(obs->keypoints.size()) +
+                                  " cameras, the likelihood has " + std::to_string(cameras()));
+    for (int c = 0; c < cameras(); ++c)
+      for (const Keypoint& k : obs->keypoints[c])
+        if (k.joint < 0 || k.joint >= kJoints || !std::isfinite(k.u) || !std::isfinite(k.v) ||
+            !(k.confidence > 0 && k.confidence <= 1))
+          throw std::invalid_argument("set_observation: camera " + std::to_string(c) + ": a keypoint needs a joint in 0.." +
+                                      std::to_string(kJoints - 1) + ", a finite pixel and a confidence in (0, 1]");
+  }
   observation_ = std::move(obs);
   foreground_.clear();
   if (options_.foreground_weight > 0)
@@ -315,6 +330,21 @@ double Likelihood::foreground_term(const outline::Lanes& L, int base, int c) con
   return options_.foreground_weight * static_cast<double>(p.n - coverage::covered(L, base, p.view())) / p.n;
 }
 
+double Likelihood::keypoint_term(const Workspace& ws, int c) const {
+  if (options_.keypoint_weight == 0 || observation_->keypoints.empty()) return 0.0;
+  const std::vector<Keypoint>& keypoints = observation_->keypoints[c];
+  double cost = 0, weight = 0;
+  const double scale = -0.5 / (options_.keypoint_sigma_px * options_.keypoint_sigma_px);
+  for (const Keypoint& k : keypoints) {
+    double u, v;
+    const bool in_front = cameras_[c].project(ws.joints[k.joint], u, v);
+    const double d2 = (u - k.u) * (u - k.u) + (v - k.v) * (v - k.v);
+    cost += k.confidence * (in_front ? 1.0 - std::exp(scale * d2) : 1.0);
+    weight += k.confidence;
+  }
+  return weight > 0 ? options_.keypoint_weight * cost / weight : 0.0;
+}
+
 template <typename Sink>
 double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   const bool occlusion = options_.self_occlusion;
@@ -331,7 +361,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
       const CameraTerms w = camera_terms(camera_sums(L, base, maps, {edge_cost_, silhouette_cost_}, options_.use_edges,
                                                      options_.use_silhouettes),
                                          options_.use_edges, options_.use_silhouettes);
-      total += w.edge + w.silhouette + foreground_term(L, base, c);
+      total += w.edge + w.silhouette + foreground_term(L, base, c) + keypoint_term(ws, c);
       continue;
     }
 
@@ -400,9 +430,9 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     }
     if (pending) add_columns();
     const CameraTerms w = camera_terms(sums, options_.use_edges, options_.use_silhouettes);
-    const double wf = foreground_term(L, base, c);
-    sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n), wf);
-    total += w.edge + w.silhouette + wf;
+    const double wf = foreground_term(L, base, c), wk = keypoint_term(ws, c);
+    sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n), wf, wk);
+    total += w.edge + w.silhouette + wf + wk;
   }
   return -total;
 }

@@ -211,6 +211,10 @@ class Observation:
         """
         (H, W) uint8 edge distance map (255 on an edge)
         """
+    def set_keypoints(self, keypoints: typing.Any) -> None:
+        """
+        2D keypoints per camera, for the likelihood's keypoint term: a list of one (k, 4) array per camera, rows (joint index, u, v, confidence in (0, 1]); None removes them. FeatureExtractor.extract clears them.
+        """
     def silhouette_map(self, camera: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.uint8]:
         """
         (H, W) uint8 foreground map (255 foreground, 0 background)
@@ -218,6 +222,11 @@ class Observation:
     @property
     def cameras(self) -> int:
         ...
+    @property
+    def keypoints(self) -> typing.Any:
+        """
+        the keypoints set_keypoints gave (one (k, 4) array per camera), or None
+        """
 class FeatureExtractor:
     """
     Builds Observations from images; learns one background model per camera.
@@ -304,6 +313,12 @@ class LikelihoodOptions:
     def foreground_weight(self) -> float:
         ...
     @property
+    def keypoint_sigma_px(self) -> float:
+        ...
+    @property
+    def keypoint_weight(self) -> float:
+        ...
+    @property
     def self_occlusion(self) -> bool:
         ...
     @property
@@ -339,7 +354,7 @@ class Likelihood:
         ...
     def terms(self, pose: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (cameras, 5): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term)
+        (cameras, 6): w_e, w_s, edge sample count, silhouette sample count, w_f (the foreground term), w_k (the keypoint term)
         """
     @property
     def cameras(self) -> int:

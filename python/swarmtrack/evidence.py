@@ -45,6 +45,9 @@ def gather(seq, poses, track_fn, keypoints=True, progress=None) -> dict:
     else:
         out["held_out_view"] = {"skipped": f"needs at least 3 cameras, the sequence has {len(seq.cameras)}"}
     out["keypoint_peer"] = keypoint_peer_or_reason(seq, seq.body, poses) if keypoints else {"skipped": "not asked"}
+    if seq.keypoints is not None and "distance" in out["keypoint_peer"]:
+        # The track saw the same detector's joints (its keypoint term): the peer is not independent of it.
+        out["keypoint_peer"]["independent"] = False
     out["seconds"] = round(time.perf_counter() - start, 2)
     return out
 
@@ -57,7 +60,8 @@ def summary(evidence) -> str:
         parts.append("held-out-view IoU " + ", ".join(f"cam {v} {r['mean_iou']}" for v, r in views.items()))
     peer = evidence.get("keypoint_peer", {})
     if "distance" in peer:
-        parts.append(f"keypoint peer {peer['distance'].get('mean_mm')} mm")
+        parts.append(f"keypoint peer {peer['distance'].get('mean_mm')} mm"
+                     + (" (not independent: the track used its keypoints)" if peer.get("independent") is False else ""))
     elif "skipped" in peer:
         parts.append(f"keypoint peer skipped ({peer['skipped']})")
     return "; ".join(parts)

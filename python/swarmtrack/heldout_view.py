@@ -64,6 +64,7 @@ def views_subset(seq, views):
         masks=None if seq.masks is None else (lambda t: pick(seq.masks(t))),
         read_into=None,                                  # it would read every camera
         frame_files=None if seq.frame_files is None else (lambda t: _picked_files(seq.frame_files(t), pick)),
+        keypoints=None if seq.keypoints is None else (lambda t: pick(seq.keypoints(t))),
         metadata={**seq.metadata, "views": views})
     # The background models learned for the whole sequence serve its views as they are.
     subset._extractors = {key: fx.views(views) for key, fx in (seq._extractors or {}).items()}

@@ -19,7 +19,8 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   hurt on the built-in demo walk).
 - the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
   foreground_weight; docs/design.md), which charges a pose for the foreground its outline leaves uncovered,
-  so the model no longer shrinks into the silhouettes.
+  so the model no longer shrinks into the silhouettes; and the keypoint term at weight 1 (sigma 15 px),
+  which adds nothing unless the data come with 2D keypoints (a video project with BlazePose's; docs/real-video.md).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
 step, survival rate 0.5, APSOPF's early stop, and the paper's likelihood (Eq. 1-3 only).
 """
@@ -40,7 +41,7 @@ PRESETS = {
 
 
 LIKELIHOOD = {
-    "default": {"foreground_weight": 0.5},
+    "default": {"foreground_weight": 0.5, "keypoint_weight": 1.0, "keypoint_sigma_px": 15.0},
     "paper": {},
 }
 

@@ -94,7 +94,7 @@ class ObservationPipeline:
                 t0 = time.perf_counter()
                 obs = self._seq.general_observation(t, self._options, out=obs)
                 seconds += time.perf_counter() - t0
-            return obs, seconds
+            return self._seq.with_keypoints(t, obs), seconds
         with self._cond:
             self._cond.wait_for(lambda: t in self._ready)
             item = self._ready.pop(t)

@@ -49,9 +49,18 @@ struct FeatureMaps {
   std::vector<std::uint8_t> silhouette;  // height * width
 };
 
-// One frame's features, all cameras.
+// A body joint a 2D keypoint detector (e.g. BlazePose) found in one camera's image: the joint's index in
+// body_model.hpp's joint order, its pixel, and the detector's confidence in (0, 1].
+struct Keypoint {
+  int joint = 0;
+  double u = 0, v = 0, confidence = 1;
+};
+
+// One frame's features, all cameras. keypoints: per camera, or empty (no detector); the extractor's
+// extract() leaves them empty, the caller adds them.
 struct Observation {
   std::vector<FeatureMaps> cameras;
+  std::vector<std::vector<Keypoint>> keypoints;
 };
 
 // One camera's files of a frame, for FeatureExtractor::extract_files: its image and its foreground mask

@@ -7,7 +7,8 @@
 // contour end points). Then
 //   w_e(c) = mean over edge samples of (1 - p_e)^2        (Eq. 1)
 //   w_s(c) = mean over silhouette samples of (1 - p_s)^2  (Eq. 2)
-//   log w  = -sum_c (w_e(c) + w_s(c) [+ w_f(c)])          (Eq. 3 [+ the foreground term, off by default])
+//   log w  = -sum_c (w_e(c) + w_s(c) [+ w_f(c) + w_k(c)])  (Eq. 3 [+ the foreground and keypoint terms,
+//                                                          off by default])
 // with p = map value / 255 at the nearest pixel. (1 - p)^2 is the default per-sample cost of both terms;
 // edge_cost_exponent and silhouette_cost_exponent make it (1 - p)^e per term (sample_cost.hpp). A sample outside the image counts as p = 0 (no edge,
 // background). A limb with a contour end point behind the camera or beyond the range where the lens
@@ -45,6 +46,12 @@ struct LikelihoodOptions {
   double foreground_weight = 0.0;
   double foreground_grid_px = 16.0;
   int foreground_points = 16;
+  // The keypoint term: + keypoint_weight x the confidence-weighted mean over the camera's 2D keypoints
+  // (Observation::keypoints) of 1 - exp(-d^2 / (2 keypoint_sigma_px^2)), d the distance in pixels from the
+  // keypoint to the model's joint projected (1 behind the camera): a bounded cost, so a wrong detection
+  // costs at most its share. 0 turns it off; a camera without keypoints adds 0.
+  double keypoint_weight = 0.0;
+  double keypoint_sigma_px = 8.0;
   int threads = 0;  // 0: all hardware threads
 
   void validate() const;  // throws std::invalid_argument naming the option
@@ -60,7 +67,7 @@ struct SamplePoints {
 
 class Likelihood {
  public:
-  static constexpr int kTermColumns = 5;  // terms(): w_e, w_s, n_e, n_s, w_f per camera
+  static constexpr int kTermColumns = 6;  // terms(): w_e, w_s, n_e, n_s, w_f, w_k per camera
   Likelihood(const BodyModel& model, const std::vector<Camera>& cameras, const LikelihoodOptions& options);
   ~Likelihood();
 
@@ -80,7 +87,8 @@ class Likelihood {
   double evaluate_posed(const Workspace& ws) const;
   // (n, 31) -> out[n]; parallel over poses, identical results for any thread count.
   void evaluate(const Eigen::Ref<const RowMatrixXd>& poses, double* out) const;
-  // Per camera (w_e, w_s), sample counts (n_e, n_s) and w_f (the foreground term) of one pose: cameras x 5.
+  // Per camera (w_e, w_s), sample counts (n_e, n_s), w_f (the foreground term) and w_k (the keypoint
+  // term) of one pose: cameras x 6.
   void terms(const double* q, double* out) const;
   SamplePoints sample_points(const double* q) const;
 
@@ -88,6 +96,7 @@ class Likelihood {
   template <typename Sink>
   double evaluate_with(const Workspace& ws, Sink& sink) const;
   double foreground_term(const outline::Lanes& L, int base, int camera) const;  // w_f of one camera
+  double keypoint_term(const Workspace& ws, int camera) const;                    // w_k of one camera
   void require_observation() const;
 
   BodyModel model_;

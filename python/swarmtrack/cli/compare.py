@@ -11,7 +11,8 @@ DEFAULTS = {"algorithms": ["pf", "apf", "psopf", "apsopf"], "seeds": 5, "executo
             "budget": 1000, "frames": None, "option": {}, "workers": None, "threads": None, "noise_levels": None,
             "budgets": None, "video": True, "quiet": False, "preset": "default",
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
-            "scale": None, "shape": None, "initial_pose": None, "person_masks": None}
+            "scale": None, "shape": None, "initial_pose": None, "person_masks": None,
+            "keypoints": None}
 
 EPILOG = """\
 DATASET: a data set folder (see `swarmtrack track --help`) or synthetic[:KEY=VALUE,...].

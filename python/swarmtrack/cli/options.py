@@ -13,7 +13,7 @@ from pathlib import Path
 from swarmtrack.cli import UserError
 
 HUMANEVA_KEYS = ("subject", "action", "trial", "partition", "cameras")
-VIDEO_KEYS = ("scale", "shape", "initial_pose", "person_masks")
+VIDEO_KEYS = ("scale", "shape", "initial_pose", "person_masks", "keypoints")
 
 
 def load_toml(path, command, allowed) -> dict:
@@ -180,6 +180,10 @@ def add_dataset_options(p):
     v.add_argument("--person-masks", action="store_true", default=None,
                    help="add BlazePose's person masks to the foreground: they see a limb that never moves (needs "
                         "`swarmtrack fetch-models`; docs/real-video.md says what they change)")
+    v.add_argument("--keypoints", action=argparse.BooleanOptionalAction, default=None,
+                   help="BlazePose's joints in every view as 2D keypoints of the likelihood (its keypoint term; "
+                        "default: whenever `swarmtrack fetch-models` fetched the models and ai-edge-litert is "
+                        "installed; docs/real-video.md)")
 
 
 def load_options(settings) -> dict:

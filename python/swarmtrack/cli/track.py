@@ -11,7 +11,8 @@ DEFAULTS = {"algorithm": None, "seed": 0, "threads": 0, "out": None, "budget": 1
             "likelihood": {}, "preset": "default", "fix_initial": False, "self_intersection_tolerance": 0.0,
             "periodic_dofs": None, "video": False, "plots": True, "quiet": False, "evidence": False,
             "subject": None, "action": None, "trial": None, "partition": None, "cameras": None,
-            "scale": None, "shape": None, "initial_pose": None, "person_masks": None}
+            "scale": None, "shape": None, "initial_pose": None, "person_masks": None,
+            "keypoints": None}
 
 EPILOG = """\
 DATASET is a folder in any supported layout (a `swarmtrack synth` sequence, Brown/PARSEC, a HumanEva root
@@ -165,10 +166,17 @@ def run(args):
         stages = {"read": t.get("open_s", 0) + t.get("foreground_read_background_sample_s", 0),
                   "foreground": sum(t.get(k, 0) for k in ("foreground_learn_background_s", "foreground_voxel_grid_s",
                                                            "refine_s")),
+                  "keypoints": t.get("keypoints_s"),
                   "init": t.get("init_s", 0), "track (with the masks)": result["wall_seconds"],
                   "overlay": overlay_seconds}
         print("stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in stages.items() if v is not None) +
               f" (loading {load_seconds:.1f} s in all)", file=sys.stdout)
+        if seq.metadata.get("layout") == "pose2sim":
+            kp = seq.metadata.get("keypoints")
+            print(f"keypoints: BlazePose's joints in {kp['found_share']:.0%} of the views' frames" if kp else
+                  "keypoints: not used (" + ("--no-keypoints" if s.get("keypoints") is False else
+                                             "needs `swarmtrack fetch-models` and pip install 'swarmtrack[models]'")
+                  + "; docs/real-video.md)", file=sys.stdout)
     if not quiet:
         err = result["mean_error_weighted_mm"]
         scored = (f"mean error {err:.1f} mm (Eq. 9), {result['mean_error_mm']:.1f} mm (mean pose)"

@@ -138,17 +138,29 @@ def _extractor(cameras):
     return st.FeatureExtractor([(c.width, c.height) for c in cameras], st.FeatureOptions(**FEATURE_OPTIONS))
 
 
-def _first_pass(body, cameras, store, masks, pose, n_frames, seed):
+def keypoints_available() -> bool:
+    """Whether BlazePose can run here: its weights fetched (`swarmtrack fetch-models`) and ai-edge-litert
+    installed (OpenCV cannot read the person detector)."""
+    from swarmtrack import models
+    return models.available() and models.backend() == "litert"
+
+
+def _first_pass(body, cameras, store, masks, pose, n_frames, seed, keypoints=None):
     """({frame: mean pose}, mean best log-likelihood) of a quick APSOPF track of every frame (the default
-    preset, half the budget)."""
+    preset, half the budget; with the keypoint term when keypoints are given)."""
     import swarmtrack as st
-    lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
+    from swarmtrack.presets import preset_likelihood
+    weight = preset_likelihood("default")["keypoint_weight"] if keypoints is not None else 0.0
+    lik = st.Likelihood(body, cameras, st.LikelihoodOptions(keypoint_weight=weight))
     tracker = st.make_tracker("apsopf", lik, MotionPrior.from_std(body.motion_std), seed=int(seed), budget=500)
     tracker.initialise(pose)
     fx = _extractor(cameras)
     poses, scores = {0: np.asarray(pose, dtype=float)}, []
     for t in range(1, n_frames):
-        est = tracker.step(fx.extract(store(t), masks(t)))
+        obs = fx.extract(store(t), masks(t))
+        if keypoints is not None:
+            obs.set_keypoints(keypoints(t))
+        est = tracker.step(obs)
         poses[t] = np.asarray(est.mean_pose, dtype=float)
         scores.append(float(np.max(est.log_likelihoods)))
     return poses, float(np.mean(scores))
@@ -171,13 +183,15 @@ class WithPersonMasks:
 
 
 def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, refine=True, seed=0, cache_mb=512,
-         name=None, person_masks=False) -> Sequence:
+         name=None, person_masks=False, keypoints=None) -> Sequence:
     """Open a Pose2Sim project folder (see the module's notes). scale: working-resolution factor (None: match
     the Brown data's pixel count); shape: a BodyShapeParameters.txt; initial_pose: an InitialPose.txt (its
     first pose starts the tracker); background_frames: frames sampled for the background model; refine: learn
     the background again around a first track's model; seed: of the first pose's search and the first track;
     cache_mb: memory for decoded frames; person_masks: add the landmark network's person masks to the
-    foreground (WithPersonMasks; needs `swarmtrack fetch-models`, best with ai-edge-litert)."""
+    foreground (WithPersonMasks; needs `swarmtrack fetch-models`, best with ai-edge-litert); keypoints: BlazePose's
+    joints in every view as the likelihood's 2D keypoints (swarmtrack.joint_keypoints): True, False, or None for
+    whenever the models and ai-edge-litert are there (`keypoints_available`)."""
     timings = {}
     t0 = time.perf_counter()
     root = Path(path)
@@ -210,13 +224,23 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
     masks = SubjectMasks(cameras, store, n_frames, background_frames=background_frames)
     timings["foreground_setup_s"] = time.perf_counter() - t0
     timings.update({f"foreground_{k}": v for k, v in masks.timings.items()})
-    if person_masks:
+    joints = None
+    if keypoints is None:
+        keypoints = keypoints_available()
+    elif keypoints and not keypoints_available():
+        raise ValueError("keypoints: BlazePose needs its models (run `swarmtrack fetch-models`) and ai-edge-litert "
+                         "(pip install 'swarmtrack[models]'); or track without --keypoints")
+    if person_masks or keypoints:
+        from swarmtrack.joint_keypoints import JointKeypoints
         from swarmtrack.keypoints import detect_keypoints
         from swarmtrack.segmentation import PersonMasks
         t0 = time.perf_counter()
-        keypoints = detect_keypoints(store, cameras, n_frames=n_frames, keep_masks=True)
-        masks = WithPersonMasks(masks, PersonMasks.from_keypoints(keypoints, cameras))
-        timings["person_masks_s"] = time.perf_counter() - t0
+        detected = detect_keypoints(store, cameras, n_frames=n_frames, keep_masks=bool(person_masks))
+        timings["keypoints_s"] = time.perf_counter() - t0
+        if person_masks:
+            masks = WithPersonMasks(masks, PersonMasks.from_keypoints(detected, cameras))
+        if keypoints:
+            joints = JointKeypoints(detected, cameras)
 
     from swarmtrack import subject_init
     t0 = time.perf_counter()
@@ -241,7 +265,7 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         from swarmtrack.subject_init import turned_away
         other = turned_away(candidates) if candidates else None
         starts = [pose] if other is None else [pose, other[1]]
-        passes = [_first_pass(body, cameras, store, masks, p, n_frames, seed) for p in starts]
+        passes = [_first_pass(body, cameras, store, masks, p, n_frames, seed, joints) for p in starts]
         best = int(np.argmax([score for _, score in passes]))
         poses, pose = passes[best][0], starts[best]
         start["first_pass"] = [{"heading_deg": float(np.degrees(p[2])) % 360, "mean_loglik": score}
@@ -262,13 +286,14 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
 
     return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=store,
                     masks=masks, motion_prior=MotionPrior.from_std(body.motion_std), initial_pose=pose,
-                    find_pose=find_pose,
+                    find_pose=find_pose, keypoints=joints,
                     fps=sources[0].fps or 60.0,
                     metadata={"layout": "pose2sim", "path": str(root), "calibration": str(calib_path),
                               "camera_names": [nc.name for nc, _ in pairs],
                               "videos": [str(s.path) for s in sources], "video_sizes": sizes,
                               "working_sizes": work_sizes, "scale": scale, "timings": timings,
                               "person_masks": bool(person_masks),
+                              "keypoints": None if joints is None else joints.summary(),
                               "start": start, "overlay_scale": 1.0},
                     feature_options=dict(FEATURE_OPTIONS))
 

@@ -57,7 +57,9 @@ class Sequence:
     frame_files(t) (optional, BMP sources) -> (image paths, mask paths or None, mask threshold): the files
     whose contents frames(t) and masks(t) are (a mask's grey values above the threshold are foreground), for
     the core's reader (`FeatureExtractor.extract_files`), which reads and extracts them on the thread pool;
-    a frame with a file it does not take is read through read_into or frames, which say what is wrong.
+    a frame with a file it does not take is read through read_into or frames, which say what is wrong;
+    keypoints(t) (optional) -> list over cameras of (k, 4) arrays (joint index, u, v, confidence): 2D
+    keypoints detected in frame t, which `observation` attaches for the likelihood's keypoint term.
     """
     name: str
     cameras: list
@@ -76,6 +78,7 @@ class Sequence:
     frame_files: Optional[Callable[[int], tuple]] = None
     feature_options: Optional[dict] = None       # FeatureOptions fields this source needs (default: the defaults)
     find_pose: Optional[Callable[[int], np.ndarray]] = None  # a start pose for frame t found in the frames
+    keypoints: Optional[Callable[[int], list]] = None
 
     def __post_init__(self):
         if not self.cameras:
@@ -141,8 +144,15 @@ class Sequence:
             images, masks, threshold = self.frame_files(t)
             obs = self.feature_extractor(options).extract_files(images, masks, threshold, out=out)
             if obs is not None:
-                return obs      # else a file the core does not take: the general reader says what is wrong
+                return self.with_keypoints(t, obs)
+            # else a file the core does not take: the general reader says what is wrong
         return self.general_observation(t, options, out)
+
+    def with_keypoints(self, t: int, obs):
+        """obs with frame t's keypoints attached, when the sequence has them."""
+        if self.keypoints is not None:
+            obs.set_keypoints(self.keypoints(t))
+        return obs
 
     def general_observation(self, t: int, options=None, out=None):
         """`observation` without frame_files: through read_into, else frames and masks."""
@@ -155,7 +165,7 @@ class Sequence:
             masks = self.foreground_masks(t)
             if masks is not None:
                 masks = [None if m is None else np.ascontiguousarray(m) for m in masks]
-        return self.feature_extractor(options).extract(images, masks, out=out)
+        return self.with_keypoints(t, self.feature_extractor(options).extract(images, masks, out=out))
 
     def frame_buffers(self):
         """(images, masks or None): per-camera (H, W) uint8 arrays for read_into, this thread's own (kept

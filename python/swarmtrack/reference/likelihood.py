@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from swarmtrack.reference import body as ref_body
-from swarmtrack.reference.camera import MIN_DEPTH
+from swarmtrack.reference.camera import MIN_DEPTH, project
 
 # A sample's cost per map value v in units of 1 / 255^2 (cpp/include/swarmtrack/sample_cost.hpp): integers,
 # so sums are exact, divided once per camera. The paper's (1 - p)^2 is (255 - v)^2.
@@ -184,15 +184,18 @@ def _uncovered_share(quads, ok, u, v):
 def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_px=5.0,
                    silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
                    edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, foreground_weight=0.0,
-                   foreground_grid_px=16.0, foreground_points=16, return_terms=False):
-    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 5): w_e, w_s, n_e, n_s, w_f."""
+                   foreground_grid_px=16.0, foreground_points=16, keypoints=None, keypoint_weight=0.0,
+                   keypoint_sigma_px=8.0, return_terms=False):
+    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 6): w_e, w_s, n_e, n_s, w_f, w_k.
+    keypoints: None or one (k, 4) array per camera, rows (joint, u, v, confidence), as Observation.set_keypoints."""
     costs = {"edge": sample_cost(edge_cost_exponent), "sil": sample_cost(silhouette_cost_exponent)}
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     n = len(poses)
     frames = ref_body.limb_frames(poses, body.lengths)
     limbs = np.asarray(body.limbs)
     cone = ref_body.limb_lengths(body.lengths)
-    terms = np.zeros((n, len(cameras), 5))
+    terms = np.zeros((n, len(cameras), 6))
+    joints = ref_body.joint_centres(poses, body.lengths) if keypoints is not None and keypoint_weight > 0 else None
     for c, camera in enumerate(cameras):
         cam = CameraModel(camera)
         emap, smap = np.asarray(edge_maps[c]), np.asarray(silhouette_maps[c])
@@ -264,6 +267,14 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
         if foreground_weight > 0:
             points = foreground_grid_points(smap, foreground_grid_px, foreground_points)
             wf = foreground_weight * _uncovered_share(np.stack([a0, b0, b1, a1], axis=2), ok, *points)
-        terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"], wf], axis=1)
-    loglik = -(terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 4]).sum(axis=1)
+        wk = np.zeros(n)
+        if joints is not None and len(keypoints[c]):
+            k = np.asarray(keypoints[c], dtype=float)
+            uv, in_front = project(joints[:, k[:, 0].astype(int)].reshape(-1, 3), camera.fx, camera.fy, camera.cx,
+                                   camera.cy, camera.alpha, camera.dist, camera.R, camera.T)
+            d2 = ((uv.reshape(n, len(k), 2) - k[:, 1:3]) ** 2).sum(-1)
+            cost = np.where(in_front.reshape(n, len(k)), 1 - np.exp(-d2 / (2 * keypoint_sigma_px**2)), 1.0)
+            wk = keypoint_weight * (cost * k[:, 3]).sum(1) / k[:, 3].sum()
+        terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"], wf, wk], axis=1)
+    loglik = -(terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 4] + terms[:, :, 5]).sum(axis=1)
     return (loglik, terms) if return_terms else loglik
