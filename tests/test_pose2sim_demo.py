@@ -46,3 +46,8 @@ def test_demo_track_command(tmp_path):
     assert 1600 < prep["start"]["height_mm"] < 1900
     pelvis = np.array(result["frames"][0]["mean_pose"][3:6])
     assert np.linalg.norm(pelvis[:2] - [-1350, 0]) < 250          # on the platform, where the subject starts
+    from swarmtrack.datasets.pose2sim import keypoints_available
+    if keypoints_available():                                      # BlazePose's joints in nearly every view-frame
+        assert prep["keypoints"]["found_share"] > 0.9, prep["keypoints"]
+    else:
+        assert prep["keypoints"] is None

@@ -129,7 +129,8 @@ def run(args):
     extra = {}
     if "timings" in seq.metadata:                # what a video project's preparation measured and found
         extra["preparation"] = {k: seq.metadata[k] for k in ("timings", "start", "scale", "working_sizes",
-                                                             "video_sizes", "calibration") if k in seq.metadata}
+                                                             "video_sizes", "calibration", "person_masks",
+                                                             "keypoints") if k in seq.metadata}
     result = track_sequence(seq, algorithm, seed=int(s["seed"]), threads=threads, budget=budget, out_dir=s["out"],
                             frames=frames, progress=not quiet, plots=bool(s["plots"]),
                             dataset=dataspec.canonical(args.dataset, load_options), preset=s["preset"],
