@@ -180,7 +180,7 @@ def test_keypoint_term_matches_reference(scene, observation, body):
 def test_keypoint_term_draws_the_joints_to_the_detections(scene, observation, body):
     rng = np.random.default_rng(5)
     obs, _ = _with_keypoints(scene, observation, body, scene.pose, 0.0, rng)
-    on = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(keypoint_weight=1.0))
+    on = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(keypoint_weight=1.0, keypoint_sigma_px=5.0))
     off = st.Likelihood(body, scene.cameras)
     for lik in (on, off):
         lik.set_observation(obs)

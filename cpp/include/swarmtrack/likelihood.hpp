@@ -51,7 +51,7 @@ struct LikelihoodOptions {
   // keypoint to the model's joint projected (1 behind the camera): a bounded cost, so a wrong detection
   // costs at most its share. 0 turns it off; a camera without keypoints adds 0.
   double keypoint_weight = 0.0;
-  double keypoint_sigma_px = 8.0;
+  double keypoint_sigma_px = 15.0;  // BlazePose at the Brown data's pixel count: docs/real-video.md
   int threads = 0;  // 0: all hardware threads
 
   void validate() const;  // throws std::invalid_argument naming the option

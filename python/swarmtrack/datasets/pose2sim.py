@@ -118,16 +118,31 @@ def _read_option_file(path, what, reader):
         raise FormatError(path, f"cannot read the {what}: {exc}") from None
 
 
-def _search_pose(root, body, cameras, store, masks, seed, start, headings=12, t=0):
-    """[(log-likelihood, pose)] of frame t's global search, best first."""
+def _keypoint_terms(keypoints) -> dict:
+    """The LikelihoodOptions fields of the preset's keypoint term when there are keypoints, else none."""
+    from swarmtrack.presets import preset_likelihood
+    preset = preset_likelihood("default")
+    return {k: preset[k] for k in ("keypoint_weight", "keypoint_sigma_px")} if keypoints is not None else {}
+
+
+def _observation(fx, store, masks, t, keypoints):
+    obs = fx.extract(store(t), masks(t))
+    if keypoints is not None:
+        obs.set_keypoints(keypoints(t))
+    return obs
+
+
+def _search_pose(root, body, cameras, store, masks, seed, start, headings=12, t=0, keypoints=None):
+    """[(log-likelihood, pose)] of frame t's global search, best first (with the keypoint term when
+    keypoints are given)."""
     import swarmtrack as st
     from swarmtrack import subject_init
     position = masks.position(t)
     if not np.all(np.isfinite(position)):
         raise ValueError(f"{root}: no subject found in frame {t}'s silhouettes; give the start pose with "
                          "--initial-pose FILE (for frame 0)")
-    lik = st.Likelihood(body, cameras, st.LikelihoodOptions())
-    lik.set_observation(_extractor(cameras).extract(store(t), masks(t)))
+    lik = st.Likelihood(body, cameras, st.LikelihoodOptions(**_keypoint_terms(keypoints)))
+    lik.set_observation(_observation(_extractor(cameras), store, masks, t, keypoints))
     candidates, details = subject_init.search_initial_pose(lik, body, position[:2], seed=seed, headings=headings)
     start.setdefault("search", []).append(details)
     return candidates
@@ -149,18 +164,13 @@ def _first_pass(body, cameras, store, masks, pose, n_frames, seed, keypoints=Non
     """({frame: mean pose}, mean best log-likelihood) of a quick APSOPF track of every frame (the default
     preset, half the budget; with the keypoint term when keypoints are given)."""
     import swarmtrack as st
-    from swarmtrack.presets import preset_likelihood
-    weight = preset_likelihood("default")["keypoint_weight"] if keypoints is not None else 0.0
-    lik = st.Likelihood(body, cameras, st.LikelihoodOptions(keypoint_weight=weight))
+    lik = st.Likelihood(body, cameras, st.LikelihoodOptions(**_keypoint_terms(keypoints)))
     tracker = st.make_tracker("apsopf", lik, MotionPrior.from_std(body.motion_std), seed=int(seed), budget=500)
     tracker.initialise(pose)
     fx = _extractor(cameras)
     poses, scores = {0: np.asarray(pose, dtype=float)}, []
     for t in range(1, n_frames):
-        obs = fx.extract(store(t), masks(t))
-        if keypoints is not None:
-            obs.set_keypoints(keypoints(t))
-        est = tracker.step(obs)
+        est = tracker.step(_observation(fx, store, masks, t, keypoints))
         poses[t] = np.asarray(est.mean_pose, dtype=float)
         scores.append(float(np.max(est.log_likelihoods)))
     return poses, float(np.mean(scores))
@@ -253,7 +263,8 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         body = subject_init.scaled_body(BodyModel.default(), height)
     start = {"shape": "given: " + str(shape) if shape is not None else "visual hull", "height_mm": height}
     given = _read_option_file(initial_pose, "initial pose", read_poses)[0] if initial_pose is not None else None
-    candidates = None if given is not None else _search_pose(root, body, cameras, store, masks, seed, start)
+    candidates = None if given is not None else _search_pose(root, body, cameras, store, masks, seed, start,
+                                                             keypoints=joints)
     pose = given if given is not None else candidates[0][1]
     timings["init_s"] = time.perf_counter() - t0
 
@@ -277,12 +288,13 @@ def load(path, scale=None, shape=None, initial_pose=None, background_frames=25, 
         timings["refine_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         if given is None:      # the first pose again on the cleaner masks, keeping the chosen heading
-            pose = _search_pose(root, body, cameras, store, masks, seed, start, headings=[pose[2]])[0][1]
+            pose = _search_pose(root, body, cameras, store, masks, seed, start, headings=[pose[2]],
+                                keypoints=joints)[0][1]
         timings["init_s"] += time.perf_counter() - t0
     start["initial_pose"] = "given: " + str(initial_pose) if given is not None else "global search"
 
     def find_pose(t):  # a later start (--frames START:STOP): the same global search on frame t
-        return _search_pose(root, body, cameras, store, masks, seed, {}, t=int(t))[0][1]
+        return _search_pose(root, body, cameras, store, masks, seed, {}, t=int(t), keypoints=joints)[0][1]
 
     return Sequence(name=name or root.name, cameras=cameras, body=body, n_frames=n_frames, frames=store,
                     masks=masks, motion_prior=MotionPrior.from_std(body.motion_std), initial_pose=pose,

@@ -185,7 +185,7 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                    silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
                    edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, foreground_weight=0.0,
                    foreground_grid_px=16.0, foreground_points=16, keypoints=None, keypoint_weight=0.0,
-                   keypoint_sigma_px=8.0, return_terms=False):
+                   keypoint_sigma_px=15.0, return_terms=False):
     """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 6): w_e, w_s, n_e, n_s, w_f, w_k.
     keypoints: None or one (k, 4) array per camera, rows (joint, u, v, confidence), as Observation.set_keypoints."""
     costs = {"edge": sample_cost(edge_cost_exponent), "sil": sample_cost(silhouette_cost_exponent)}
