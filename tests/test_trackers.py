@@ -133,6 +133,6 @@ def test_a_run_configuration_holds_the_presets_resolved_options(walk):
     from swarmtrack.tracking import make_config
     seq, _ = walk
     default = make_config(seq, "apf", 0, 1000, None)["options"]
-    assert default["crossover"] is True and default["dynamics"] == "first_order_position"
+    assert default["crossover"] is True and default["dynamics"] == "first_order_horizontal"
     assert make_config(seq, "apf", 0, 1000, None, {"layers": 4}, preset="paper")["options"] == {"layers": 4}
 

@@ -83,15 +83,18 @@ def test_swarm_variants_match_reference(setup, options):
     assert np.abs(r["particles"] - plain["particles"]).max() > 1e-3
 
 
-def test_position_dynamics_shift_only_the_global_position(setup):
-    # dynamics="first_order_position": frame 2's shift is the mean's change over frame 1 on q3-q5 only.
+@pytest.mark.parametrize("dynamics, moved", [("first_order_position", slice(3, 6)),
+                                             ("first_order_horizontal", slice(3, 5))])
+def test_position_dynamics_shift_only_the_global_position(setup, dynamics, moved):
+    # Frame 2's shift is the mean's change over frame 1 on q3-q5 (position) or q3-q4 (horizontal) only.
     s = setup
-    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, dynamics="first_order_position"))
+    tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, dynamics=dynamics))
     tracker.initialise(s["start"])
     est = tracker.step(s["obs"])
     est2 = tracker.step(s["obs"])
     shift = np.zeros(31)
-    shift[3:6] = np.clip(est.mean_pose - s["start"], -s["prior"].max_abs_diff, s["prior"].max_abs_diff)[3:6]
+    shift[moved] = np.clip(est.mean_pose - s["start"], -s["prior"].max_abs_diff, s["prior"].max_abs_diff)[moved]
+    np.testing.assert_allclose(est2.shift, shift, atol=TOL)
     assert np.abs(shift).max() > 0  # the position did change over frame 1
     r2 = ref.apsopf_step(est.particles, shift, 2, 11, s["prior"].max_abs_diff, s["loglik"], s["valid"])
     np.testing.assert_allclose(est2.particles, r2["particles"], atol=TOL)

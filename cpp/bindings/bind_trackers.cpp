@@ -26,14 +26,16 @@ void common_fields(OptionsBinder<T>& b, Common common) {
                 if (s == "first_order") common(o).dynamics = Dynamics::kFirstOrder;
                 else if (s == "zero_order") common(o).dynamics = Dynamics::kZeroOrder;
                 else if (s == "first_order_position") common(o).dynamics = Dynamics::kFirstOrderPosition;
+                else if (s == "first_order_horizontal") common(o).dynamics = Dynamics::kFirstOrderHorizontal;
                 else
-                  throw py::value_error("dynamics must be 'first_order', 'zero_order' or 'first_order_position', got '" +
-                                        s + "'");
+                  throw py::value_error("dynamics must be 'first_order', 'zero_order', 'first_order_position' or "
+                                        "'first_order_horizontal', got '" + s + "'");
               },
               [common](const T& o) {
                 switch (common(const_cast<T&>(o)).dynamics) {
                   case Dynamics::kFirstOrder: return py::str("first_order");
                   case Dynamics::kZeroOrder: return py::str("zero_order");
+                  case Dynamics::kFirstOrderHorizontal: return py::str("first_order_horizontal");
                   default: return py::str("first_order_position");
                 }
               });

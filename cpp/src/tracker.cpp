@@ -62,10 +62,11 @@ Estimate Tracker::step(std::shared_ptr<const Observation> observation) {
     for (int d : model_.periodic_dofs()) change[d] = shortest_turn(change[d]);
     shift = change.cwiseMax(-prior_.max_abs_diff).cwiseMin(prior_.max_abs_diff);
   }
-  if (common_.dynamics == Dynamics::kFirstOrderPosition) {
+  if (common_.dynamics == Dynamics::kFirstOrderPosition || common_.dynamics == Dynamics::kFirstOrderHorizontal) {
     const PoseVector position = shift;
+    const int axes = common_.dynamics == Dynamics::kFirstOrderPosition ? 3 : 2;  // x, y, z or x, y
     shift.setZero();
-    shift.segment<3>(3) = position.segment<3>(3);
+    shift.segment(3, axes) = position.segment(3, axes);
   }
   Estimate out;
   out.frame = frame_;

@@ -3,9 +3,11 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
 "default" unless told otherwise, and the options a user gives go on top of either.
 
 "default" is what measured best over the accuracy suite (swarmtrack.suite; docs/accuracy.md):
-- APF, PSOPF and APSOPF: first-order dynamics on the global position only (q3-q5): a body's path is
-  smooth, but its joints swing back and forth, so repeating their last change overshoots every half step
-  (first order on every DOF lost the subject on walks; zero order lags on the turn and the run);
+- APF, PSOPF and APSOPF: first-order dynamics on the horizontal position only (q3-q4; z is up): a body's
+  path is smooth, but its joints swing back and forth and its height bobs with each step, so repeating
+  their last change overshoots every half step (first order on every DOF lost the subject on walks; zero
+  order lags on the turn and the run; first order on q3-q5 as well lost PSOPF and APSOPF the subject in
+  15 of 200 runs of the walks, against 1);
 - APF: P_0 = 0.7 of the learned maximum step, crossover of body parts between particles (rate 0.8), and
   a survival rate of 0.3 per layer (a sharper annealing);
 - APSOPF and PSOPF: no early stop (the swarm's best settles for a few iterations before moving again);
@@ -26,7 +28,7 @@ step, survival rate 0.5, APSOPF's early stop, and the paper's likelihood (Eq. 1-
 """
 from __future__ import annotations
 
-_POSITION = {"dynamics": "first_order_position"}
+_POSITION = {"dynamics": "first_order_horizontal"}
 _KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2, "clamp_fraction": 0.5}
 
 PRESETS = {

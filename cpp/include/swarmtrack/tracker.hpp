@@ -23,8 +23,9 @@ struct MotionPrior {
 
 // First order: every particle moves by the estimate's last change; zero order: no drift; position:
 // first order on the global position (q3-q5) only, as a body's path is smooth where its joints' angles
-// swing back and forth.
-enum class Dynamics { kFirstOrder, kZeroOrder, kFirstOrderPosition };
+// swing back and forth; horizontal: on q3-q4 only (the world's z is up in every layout), as the body
+// also bobs up and down with each step.
+enum class Dynamics { kFirstOrder, kZeroOrder, kFirstOrderPosition, kFirstOrderHorizontal };
 
 // Options every strategy has.
 struct CommonOptions {
