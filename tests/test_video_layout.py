@@ -182,3 +182,12 @@ def test_asking_for_keypoints_without_the_models_is_one_line(tmp_path, synthetic
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "swarmtrack fetch-models" in err[0] and "--keypoints" in err[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_check_says_whether_keypoints_are_used(tmp_path, synthetic, monkeypatch, capsys):
+    from swarmtrack.cli import main
+    root = _write_project(tmp_path / "proj", synthetic)
+    monkeypatch.setattr(pose2sim, "keypoints_available", lambda: False)
+    assert main(["check", str(root)]) == 0
+    out = capsys.readouterr().out
+    assert "silhouettes: estimated from the videos" in out and "keypoints: none (needs `swarmtrack fetch-models`" in out

@@ -166,6 +166,8 @@ def check_dataset(spec, load_options=None) -> dict:
                              "masks" if seq.masks is not None else
                              "background model" if seq.backgrounds is not None else None)
     report["background_frames"] = backgrounds
+    if seq.metadata.get("layout") == "pose2sim":
+        report["keypoints"] = seq.metadata.get("keypoints")   # BlazePose's joints, or None when not used
     if report["silhouettes"] is None:
         problems.append("no foreground masks and no background frames: silhouettes cannot be computed")
     if seq.motion_prior is None:

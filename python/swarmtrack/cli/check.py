@@ -50,6 +50,10 @@ def _lines(r):
         yield "silhouettes: " + {"masks": "ready-made foreground masks", None: "none",
                                  "estimated": "estimated from the videos (temporal background, visual hull)"}.get(
             r["silhouettes"], f"background model from {bg} frames per camera")
+    if "keypoints" in r:
+        kp = r["keypoints"]
+        yield (f"keypoints: BlazePose's joints in {kp['found_share']:.0%} of the views' frames" if kp else
+               "keypoints: none (needs `swarmtrack fetch-models` and pip install 'swarmtrack[models]')")
     if "body" in r:
         b = r["body"]
         frozen = f", DOF {b['frozen_dofs']} fixed (min = max)" if b["frozen_dofs"] else ""
