@@ -26,8 +26,12 @@ def test_bench_writes_the_contract_keys(tmp_path, capsys):
         assert e2e[name]["tracker_fps"] > 0 and e2e[name]["end_to_end_fps"] > 0
         assert e2e[name]["tracker_cpu_ms_per_frame"] > 0 and e2e[name]["end_to_end_cpu_ms_per_frame"] > 0
         assert len(e2e[name]["ratios"]) == 2
+    one = r["end_to_end_one_thread"]
+    assert one["threads"] == 1 and e2e["threads"] == 0
+    for name in ("pf", "apf", "psopf", "apsopf"):
+        assert one[name]["tracker_fps"] > 0 and one[name]["end_to_end_fps"] > 0
     printed = capsys.readouterr().out
-    assert "likelihood:" in printed and "tracker-only / end-to-end" in printed
+    assert "likelihood:" in printed and "tracker-only / end-to-end" in printed and "one tracker thread" in printed
 
 
 def test_bench_rejects_bad_arguments(capsys):

@@ -186,10 +186,12 @@ def test_the_core_reader_gives_the_python_readers_track(folder, tmp_path):
     python = dataclasses.replace(seq, frame_files=None)                         # the Python thread's pipeline
     with ObservationPipeline(seq, 0, len(seq)) as pipe:
         assert pipe._reader is not None
+    # On 2 threads the next frame is read after each step, on 1 beside it (the loop's threads leave a core).
+    ways = [(python, False, 2), (python, True, 2), (seq, True, 2), (seq, False, 2), (python, True, 1), (seq, True, 1)]
     for algorithm in ("apsopf", "pf"):
-        runs = [track_sequence(s, algorithm, seed=5, progress=False, plots=False, exports=False, read_ahead=ahead,
-                               out_dir=tmp_path / f"{algorithm}-{k}")
-                for k, (s, ahead) in enumerate([(python, False), (python, True), (seq, True), (seq, False)])]
+        runs = [track_sequence(s, algorithm, seed=5, threads=threads, progress=False, plots=False, exports=False,
+                               read_ahead=ahead, out_dir=tmp_path / f"{algorithm}-{k}")
+                for k, (s, ahead, threads) in enumerate(ways)]
         for run in runs[1:]:
             assert np.array_equal(poses_of(runs[0]), poses_of(run)), algorithm
 

@@ -63,7 +63,7 @@ void bind_frame_reader(py::module_& m) {
       }, "(observation, refused, seconds): the next frame's maps (waits for them); refused is None, or "
          "(camera, why) for a frame with a file the core's reader does not take, whose maps are then for the "
          "caller to extract into observation the general way; seconds: the reader's time on the frame.")
-      .def("stepped", &FrameReader::stepped, "the tracker's step on the last frame has returned")
+      .def("stepped", &FrameReader::stepped, "the tracker has the last frame (after its step, or just before it): the next may be read")
       .def("close", &FrameReader::close, py::call_guard<py::gil_scoped_release>(), "stop the thread (idempotent)");
 }
 

@@ -36,8 +36,8 @@ void FrameReader::work() {
   for (std::size_t k = 0; k < frames_.size(); ++k) {
     const auto frame = static_cast<std::ptrdiff_t>(k);
     {
-      // Frame k - 1's step has returned (so the tracker no longer reads frame k - 2's maps, which frame k
-      // overwrites), and next() has taken frame k - 1's result.
+      // The tracker has frame k - 1 (so it no longer reads frame k - 2's maps, which frame k overwrites),
+      // and next() has taken frame k - 1's result.
       std::unique_lock<std::mutex> lock(mutex_);
       changed_.wait(lock, [&] { return closing_ || (stepped_ >= frame - 1 && next_ >= frame); });
       if (closing_) return;

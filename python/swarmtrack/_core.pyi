@@ -276,7 +276,7 @@ class FrameReader:
         """
     def stepped(self) -> None:
         """
-        the tracker's step on the last frame has returned
+        the tracker has the last frame (after its step, or just before it): the next may be read
         """
     @property
     def frames(self) -> int:

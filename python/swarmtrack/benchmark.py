@@ -46,8 +46,10 @@ def binary_path():
     return found[0] if found else None
 
 
-def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder=None, rounds=3):
-    """Tracker-only against end-to-end frames/s on 2 threads, per tracker, from a Brown folder on disk.
+def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder=None, rounds=3, threads=0):
+    """Tracker-only against end-to-end frames/s on `threads` tracker threads (0: all cores), per tracker,
+    from a Brown folder on disk. With a core the tracker leaves free, the loop reads and extracts the next
+    frame beside the step (swarmtrack.read_ahead).
 
     The scene's frame is written `frames` times in the Brown layout (4 x 644x488 8-bit BMPs and their
     foreground masks, the silhouettes of `obs`). Tracker-only: the tracker's steps on the folder's frames
@@ -66,7 +68,7 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
     masks = [obs.silhouette_map(c) for c in range(len(scene.cameras))]
     seq = Sequence(name="bench", cameras=scene.cameras, body=body, n_frames=frames, frames=lambda t: scene.images,
                    masks=lambda t: masks, motion_prior=prior, initial_pose=scene.pose)
-    out = {"frames": frames, "rounds": rounds,
+    out = {"frames": frames, "rounds": rounds, "threads": threads,
            "source": f"Brown folder on disk: {len(scene.cameras)} x "
                      f"{scene.cameras[0].width}x{scene.cameras[0].height} BMP frames and masks"}
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,7 +79,7 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
         for name in ("pf", "apf", "psopf", "apsopf"):
             runs = []
             for r in range(rounds):
-                options = st.LikelihoodOptions(**preset_likelihood(preset), threads=0)
+                options = st.LikelihoodOptions(**preset_likelihood(preset), threads=threads)
                 lik = st.Likelihood(disk.body, disk.cameras, options)
                 tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
                 tracker.initialise(disk.initial_pose)
@@ -85,7 +87,8 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
                 steps = sum(tracker.step(o).seconds for o in observations)
                 cpu_alone = time.process_time() - cpu
                 cpu = time.process_time()
-                run = track_sequence(disk, name, seed=seed, preset=preset, out_dir=Path(tmp) / f"{name}-{r}",
+                run = track_sequence(disk, name, seed=seed, threads=threads, preset=preset,
+                                     out_dir=Path(tmp) / f"{name}-{r}",
                                      progress=False, plots=False, exports=False)
                 cpu_e2e = time.process_time() - cpu
                 runs.append({"tracker_fps": frames / steps, "end_to_end_fps": frames / run["wall_seconds"],
@@ -191,6 +194,9 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         say("end to end")
         result["end_to_end"] = end_to_end(scene, body, prior, obs, end_to_end_frames, seed, preset,
                                           rounds=end_to_end_rounds)
+        say("end to end, one tracker thread")
+        result["end_to_end_one_thread"] = end_to_end(scene, body, prior, obs, end_to_end_frames, seed, preset,
+                                                     rounds=end_to_end_rounds, threads=1)
 
     binary = binary_path() if with_binary else None
     if binary is not None:

@@ -3,16 +3,17 @@
 A frame of the loop is: read the images (and masks) of frame t, extract the features, step the tracker,
 then score and log the estimate in Python. On two cores the tracker's step keeps both busy, but the rest
 runs on one thread. So a helper thread reads and extracts frame t + 1 while the loop scores and logs frame
-t (the file reads, OpenCV's flips and thresholds and the extraction release the GIL). It starts when the
-step has returned, not before: on two cores the step keeps both busy and its threads meet at spin barriers,
-so work beside it only takes their cores, and the extraction, on the pool the step uses, would queue.
-(Measured on this project's shared 2-core machine: reading, or reading and extracting on one thread of its
-own, during the step as well was 3% and 8% faster in the median of 13 paired runs and slower in 4-5 of
-them, which is within that machine's noise; docs/performance.md.)
+t (the file reads, OpenCV's flips and thresholds and the extraction release the GIL). It starts at
+`stepped()`. The tracking loop calls that when the step has returned if the step keeps every core busy
+(its threads meet at spin barriers, so work beside it only takes their cores: reading, or reading and
+extracting on one thread of its own, during the step as well was 3% and 8% faster in the median of 13
+paired runs on this project's 2-core machine, and slower in 4-5 of them; docs/performance.md), and just
+before the step if the tracker leaves a core free, so that the next frame is read beside the step.
 
-Two Observations alternate: the tracker holds the one of frame t, the other is free once step t has set
-its observation. Frames come out in order; an error raised reading or extracting a frame is raised by
-`next` for that frame, not before. Results are identical to the loop without it.
+Two Observations alternate: the tracker holds the one of frame t, the other (frame t - 1's) is free once
+step t is handed frame t, as the step reads nothing older. Frames come out in order; an error raised
+reading or extracting a frame is raised by `next` for that frame, not before. Results are identical to
+the loop without it.
 
 A sequence of BMP files (`Sequence.frame_files`: the Brown layout) is read by the core instead
 (`_core.FrameReader`): a C++ thread that starts frame t + 1 the moment `stepped` is called, where a Python
@@ -104,7 +105,8 @@ class ObservationPipeline:
         return item
 
     def stepped(self):
-        """The tracker's step on the last frame has returned (it no longer reads the frame before)."""
+        """The tracker has the last frame (after its step, or just before it: the step reads nothing older), so
+        the next frame may be read into the buffers of the one before."""
         if self._reader is not None:
             self._stepped = self._next - 1
             self._reader.stepped()

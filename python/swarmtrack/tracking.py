@@ -398,12 +398,18 @@ def track_sequence(seq, algorithm, seed=0, threads=0, budget=1000, out_dir=None,
     wall = time.perf_counter()
     recycled = [st.Observation(), st.Observation()]  # two, alternating: the tracker holds the last one
     pipe = ObservationPipeline(seq, start, stop) if read_ahead else None
+    # With a core the tracker leaves free, the next frame is read and extracted beside the step (the step
+    # reads only its own frame); with every core busy, after it (work beside it would only take its cores).
+    beside = lik.threads < (os.cpu_count() or 1)
     try:
         for t in range(start, stop):
             if pipe is not None:
                 obs, feature_seconds = pipe.next()
+                if beside:
+                    pipe.stepped()
                 est = tracker.step(obs)
-                pipe.stepped()
+                if not beside:
+                    pipe.stepped()
             else:
                 t0 = time.perf_counter()
                 obs = seq.observation(t, out=recycled[t % 2])

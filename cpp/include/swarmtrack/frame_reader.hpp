@@ -1,15 +1,16 @@
 // The tracking loop's frames, read from BMP files and extracted one frame ahead on a thread of its own.
 //
 // A loop frame is: take frame t's Observation, step the tracker, then score and log frame t in Python.
-// The step keeps every core busy (its threads meet at spin barriers), so frame t + 1 is read and
-// extracted after step t has returned, on the pool the step uses (FeatureExtractor::extract_files: a
-// task per file, then per camera), while Python scores frame t. The thread is a C++ one, so it starts the
-// moment stepped() is called: a Python thread would first wait for the interpreter lock, which the loop
-// holds while it scores.
+// Frame t + 1 is read and extracted (FeatureExtractor::extract_files: a task per file, then per camera)
+// from stepped() on: the loop calls it after step t when the step keeps every core busy (its threads meet
+// at spin barriers), while Python scores frame t, or just before step t when the tracker leaves a core
+// free. The thread is a C++ one, so it starts the moment stepped() is called: a Python thread would first
+// wait for the interpreter lock, which the loop holds while it scores.
 //
-// Two Observations alternate: the tracker holds the one of frame t, and the other is written only once
-// step t has returned (stepped()). Frames come out in order; a frame with a file the core's reader does
-// not take comes out refused, for the caller to read the general way (which says what is wrong).
+// Two Observations alternate: the tracker holds the one of frame t, and the other (frame t - 1's) is
+// written only from stepped() on, when step t has frame t and reads nothing older. Frames come out in
+// order; a frame with a file the core's reader does not take comes out refused, for the caller to read
+// the general way (which says what is wrong).
 #pragma once
 
 #include <condition_variable>
@@ -44,7 +45,8 @@ class FrameReader {
   // The next frame (waits for it). An exception the extraction threw is rethrown here, for its frame.
   // Throws std::logic_error when all frames are out or stepped() was not called after the last one.
   Frame next();
-  // The tracker's step on the frame next() gave last has returned: the frame after it may be extracted.
+  // The tracker has the frame next() gave last (its step reads nothing older): the frame after it may be
+  // extracted, into the buffers of the one before.
   void stepped();
   // Stops the thread after the frame in hand (idempotent).
   void close();

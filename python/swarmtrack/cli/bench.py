@@ -52,9 +52,12 @@ def run(args):
         print(f"{name:7s} {t['fps_threads_1']:6.1f} fps on 1 thread, {t['fps_threads_2']:6.1f} on 2; search overhead "
               f"{100 * t['search_overhead_threads_1']:.1f}% / {100 * t['search_overhead_threads_2']:.1f}% of a frame "
               f"(medians over frames)")
-    e2e = r.get("end_to_end")
-    if e2e:
-        print(f"end to end ({e2e['frames']} frames of a {e2e['source']}; 2 threads; medians of "
+    labels = {"end_to_end": "every core", "end_to_end_one_thread": "one tracker thread, reading beside it"}
+    for key, threads in labels.items():
+        e2e = r.get(key)
+        if not e2e:
+            continue
+        print(f"end to end ({e2e['frames']} frames of a {e2e['source']}; {threads}; medians of "
               f"{e2e.get('rounds', 1)} alternating rounds): tracker-only / end-to-end frames/s, CPU ms per frame")
         for name in ("pf", "apf", "psopf", "apsopf"):
             t = e2e[name]

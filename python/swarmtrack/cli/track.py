@@ -44,7 +44,8 @@ def add_parser(sub):
     p.add_argument("--algorithm", "-a", metavar="{pf,apf,psopf,apsopf}", help="search strategy (required)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed of the tracker (default 0)")
     p.add_argument("--threads", type=int, metavar="T",
-                   help="likelihood threads (default 0: all cores); results do not depend on it")
+                   help="likelihood threads (default 0: all cores); results do not depend on it. Below the core "
+                        "count the next frame is read beside each step (on 2 cores, --threads 1 is as fast end to end)")
     p.add_argument("--out", "-o", metavar="RESULT_DIR", help="result folder (required)")
     O.common_arguments(p)
     p.add_argument("--likelihood", action="append", metavar="KEY=VALUE",
