@@ -93,9 +93,11 @@ class ObservationPipeline:
             if refused is not None:       # a file the core does not take: read it here, the general way
                 import time
                 t0 = time.perf_counter()
-                obs = self._seq.general_observation(t, self._options, out=obs)
+                obs = self._seq.general_observation(t, self._options, out=obs)   # keypoints included
                 seconds += time.perf_counter() - t0
-            return self._seq.with_keypoints(t, obs), seconds
+            else:
+                obs = self._seq.with_keypoints(t, obs)
+            return obs, seconds
         with self._cond:
             self._cond.wait_for(lambda: t in self._ready)
             item = self._ready.pop(t)
