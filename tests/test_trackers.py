@@ -28,9 +28,10 @@ def run(seq, observations, name, start=None, threads=0, **options):
 
 # Measured on this sequence (seed 1, 30 frames, clean), median over tracker seeds 0-2, paper preset: APF,
 # PSOPF and APSOPF about 25-35 mm (a single seed can lose an arm for a while: up to about 55 mm); PF, whose
-# weights exp(log w) are nearly flat at this likelihood's scale, drifts to about 100 mm. The default preset
-# is as good or better here (the accuracy suite measures it on harder frames).
-LIMITS_MM = {"apf": 50.0, "psopf": 60.0, "apsopf": 50.0, "pf": 200.0}
+# weights exp(log w) are nearly flat at this likelihood's scale, 55-74 mm over seeds 0-5 (median 65). The
+# default preset is as good or better here (PF 34-46 mm, median 39, with its weights sharpened to a survival
+# rate of 0.1; the accuracy suite measures the presets on harder frames).
+LIMITS_MM = {"apf": 50.0, "psopf": 60.0, "apsopf": 50.0, "pf": 100.0}
 
 
 @pytest.mark.parametrize("preset", ["default", "paper"])
@@ -52,6 +53,12 @@ def test_tracks_a_clean_walk(walk, name, preset):
     if name == "apf":
         rate = 0.5 if preset == "paper" else 0.3
         assert all(len(e.betas) == 5 and np.allclose(e.survival_rates, rate, atol=1e-6) for e in estimates)
+    if name == "pf":  # the paper's fixed beta 1, or the beta of the default's survival rate
+        betas = np.concatenate([e.betas for e in estimates])
+        if preset == "paper":
+            assert np.all(betas == 1.0)
+        else:
+            assert len(betas) == len(estimates) and np.allclose([e.survival_rates for e in estimates], 0.1, atol=1e-6)
     if name in ("pf", "apf"):
         assert all(e.evaluations == e.computed_evaluations == 1000 for e in estimates)
     if name == "apsopf":
@@ -108,6 +115,8 @@ def test_bad_input(walk):
         st.ApsoOptions(alpha0=1.5)
     with pytest.raises(ValueError, match="survival_rate"):
         st.ApfOptions(survival_rate=1.0)
+    with pytest.raises(ValueError, match="survival_rate must be 0 \\(use beta\\) or in \\(0, 1\\)"):
+        st.PfOptions(survival_rate=-0.1)
     with pytest.raises(ValueError, match="dynamics must be"):
         st.PfOptions(dynamics="second_order")
     with pytest.raises(TypeError, match="unknown option 'alpha'"):

@@ -91,7 +91,8 @@ void bind_trackers(py::module_& m) {
     common_fields(b, [](PfOptions& o) -> CommonOptions& { return o.common; });
     b.field<int>("max_redraws", [](PfOptions& o) -> int& { return o.common.max_redraws; })
         .field<double>("noise_scale", [](PfOptions& o) -> double& { return o.noise_scale; })
-        .field<double>("beta", [](PfOptions& o) -> double& { return o.beta; });
+        .field<double>("beta", [](PfOptions& o) -> double& { return o.beta; })
+        .field<double>("survival_rate", [](PfOptions& o) -> double& { return o.survival_rate; });
     b.finish([](const PfOptions& o) { o.validate(); });
   }
   {

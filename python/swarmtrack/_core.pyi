@@ -399,6 +399,9 @@ class PfOptions:
     @property
     def seed(self) -> int:
         ...
+    @property
+    def survival_rate(self) -> float:
+        ...
 class ApfOptions:
     """
     APF options: budget = layers x particles per layer.

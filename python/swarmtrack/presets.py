@@ -17,14 +17,17 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   and a ring topology (each particle is drawn to the best of its 2 neighbours on either side, not to the
   swarm's best); and the velocity clamped at half the learned maximum step rather than a third, APSOPF
   also with 3 neighbours on either side (both explore longer; 3 neighbours did not help PSOPF);
-- PF: the paper's settings (position-only dynamics helped it a little on the suite and much less than it
-  hurt on the built-in demo walk).
+- PF: the horizontal dynamics too, its weights sharpened to a survival rate of 0.1 each frame (the beta
+  an APF layer would pick; the paper's exp(log w) is nearly flat at this likelihood's scale, so the
+  particles drift off the subject on every walk) and the diffusion at 2.5 times the learned inter-frame
+  std, so that a single layer explores far enough for the sharper selection to find the subject;
 - the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
   foreground_weight; docs/design.md), which charges a pose for the foreground its outline leaves uncovered,
   so the model no longer shrinks into the silhouettes; and the keypoint term at weight 1 (sigma 15 px),
   which adds nothing unless the data come with 2D keypoints (a video project with BlazePose's; docs/real-video.md).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
-step, survival rate 0.5, APSOPF's early stop, and the paper's likelihood (Eq. 1-3 only).
+step, survival rate 0.5, APSOPF's early stop, PF's weights exp(log w) and diffusion at the learned std, and
+the paper's likelihood (Eq. 1-3 only).
 """
 from __future__ import annotations
 
@@ -33,7 +36,7 @@ _KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2, "cla
 
 PRESETS = {
     "default": {
-        "pf": {},
+        "pf": {**_POSITION, "survival_rate": 0.1, "noise_scale": 2.5},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
         "psopf": {**_POSITION, **_KEEP_APART},
         "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3},

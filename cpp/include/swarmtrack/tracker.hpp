@@ -61,7 +61,7 @@ struct Estimate {
   long evaluations = 0;                   // likelihood values used (the budget); see above
   long computed_evaluations = 0;          // of which computed (the rest are exact copies)
   int iterations = 0;                     // PSO iterations or APF layers used
-  std::vector<double> betas, survival_rates;  // APF: per layer
+  std::vector<double> betas, survival_rates;  // APF: per layer; PF: the one weighting
   std::vector<double> best_per_iteration;     // PSO: global best log-likelihood after each iteration
   double ess = 0;                          // effective sample size of the weights
   double seconds = 0, likelihood_seconds = 0;

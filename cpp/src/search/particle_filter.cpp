@@ -1,5 +1,7 @@
 #include "swarmtrack/search/particle_filter.hpp"
 
+#include "swarmtrack/search/annealed_particle_filter.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -9,6 +11,8 @@ void PfOptions::validate() const {
   common.validate();
   if (!(std::isfinite(noise_scale) && noise_scale > 0)) throw std::invalid_argument("noise_scale must be > 0");
   if (!(std::isfinite(beta) && beta > 0)) throw std::invalid_argument("beta must be > 0");
+  if (!(survival_rate >= 0 && survival_rate < 1))
+    throw std::invalid_argument("survival_rate must be 0 (use beta) or in (0, 1)");
 }
 
 ParticleFilter::ParticleFilter(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const PfOptions& options)
@@ -27,7 +31,12 @@ void ParticleFilter::search(const PoseVector& shift, Estimate& out) {
   RowMatrixXd x;
   Eigen::VectorXd loglik;
   propagate_and_score(particles_, idx, shift, options_.noise_scale * prior_.std, 0, nullptr, x, loglik, out);
-  normalise(loglik, options_.beta, weights_);
+  const double beta = options_.survival_rate > 0
+                          ? AnnealedParticleFilter::beta_for_survival(loglik, options_.survival_rate)
+                          : options_.beta;
+  normalise(loglik, beta, weights_);
+  out.betas.push_back(beta);
+  out.survival_rates.push_back(1.0 / (weights_.squaredNorm() * n));
   out.particles = x;
   particles_ = std::move(x);
   out.weights = weights_;

@@ -9,6 +9,9 @@ struct PfOptions {
   CommonOptions common;        // budget = number of particles
   double noise_scale = 1.0;    // diffusion std = noise_scale * the prior's inter-frame std
   double beta = 1.0;           // weights exp(beta * log-likelihood)
+  // In (0, 1): instead of beta, each frame's beta is the one that gives this survival rate (effective
+  // sample size / N), as an APF layer picks it; 0: the fixed beta.
+  double survival_rate = 0.0;
   void validate() const;
 };
 
