@@ -145,3 +145,20 @@ def test_a_run_configuration_holds_the_presets_resolved_options(walk):
     assert default["crossover"] is True and default["dynamics"] == "first_order_horizontal"
     assert make_config(seq, "apf", 0, 1000, None, {"layers": 4}, preset="paper")["options"] == {"layers": 4}
 
+
+
+@pytest.mark.parametrize("name", ["pf", "apf"])
+def test_reflect_at_limits_keeps_draws_past_a_limit(walk, name):
+    # The walk's start has joints at their limits (a straight knee): with no redraws, a draw past a limit
+    # keeps its parent unless it is mirrored back inside (APF with one layer, so that the parent is the start).
+    seq, obs = walk
+    kept, extra = {}, ({"noise_scale": 3.0} if name == "pf" else {"layers": 1})
+    for reflect in (False, True):
+        lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions())
+        tracker = st.make_tracker(name, lik, seq.motion_prior, preset="paper", seed=3, budget=400, max_redraws=0,
+                                  reflect_at_limits=reflect, **extra)
+        tracker.initialise(seq.initial_pose)
+        est = tracker.step(obs[1])
+        assert seq.body.is_valid(est.particles).all()
+        kept[reflect] = np.mean(np.all(est.particles == seq.initial_pose, axis=1))
+    assert kept[True] < 0.5 * kept[False], kept

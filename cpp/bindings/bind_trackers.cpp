@@ -90,6 +90,7 @@ void bind_trackers(py::module_& m) {
     OptionsBinder<PfOptions> b(m, "PfOptions", "PF (Condensation) options: budget = particles.");
     common_fields(b, [](PfOptions& o) -> CommonOptions& { return o.common; });
     b.field<int>("max_redraws", [](PfOptions& o) -> int& { return o.common.max_redraws; })
+        .field<bool>("reflect_at_limits", [](PfOptions& o) -> bool& { return o.common.reflect_at_limits; })
         .field<double>("noise_scale", [](PfOptions& o) -> double& { return o.noise_scale; })
         .field<double>("beta", [](PfOptions& o) -> double& { return o.beta; })
         .field<double>("survival_rate", [](PfOptions& o) -> double& { return o.survival_rate; });
@@ -99,6 +100,7 @@ void bind_trackers(py::module_& m) {
     OptionsBinder<ApfOptions> b(m, "ApfOptions", "APF options: budget = layers x particles per layer.");
     common_fields(b, [](ApfOptions& o) -> CommonOptions& { return o.common; });
     b.field<int>("max_redraws", [](ApfOptions& o) -> int& { return o.common.max_redraws; })
+        .field<bool>("reflect_at_limits", [](ApfOptions& o) -> bool& { return o.common.reflect_at_limits; })
         .field<int>("layers", [](ApfOptions& o) -> int& { return o.layers; })
         .field<double>("survival_rate", [](ApfOptions& o) -> double& { return o.survival_rate; })
         .field<double>("covariance_decay", [](ApfOptions& o) -> double& { return o.covariance_decay; })

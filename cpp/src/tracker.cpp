@@ -93,6 +93,17 @@ void Tracker::evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estima
   out.likelihood_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+void Tracker::reflect_into_limits(double* q) const {
+  // Mirrored at the limit a draw passed (a draw past the far limit too is held at it): a joint at its
+  // limit, a straight knee, then moves as freely as one inside, where a redraw would lose half its draws.
+  const PoseVector& lower = model_.tested_lower();
+  const PoseVector& upper = model_.tested_upper();
+  for (int d = 0; d < kDof; ++d) {
+    if (q[d] < lower[d]) q[d] = std::min(2 * lower[d] - q[d], upper[d]);
+    else if (q[d] > upper[d]) q[d] = std::max(2 * upper[d] - q[d], lower[d]);
+  }
+}
+
 bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const {
   using clock = std::chrono::steady_clock;
   if (!within_limits(model_, q)) return false;
@@ -154,6 +165,7 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
         rng_.normals(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
                      static_cast<std::uint32_t>(attempt), z, kDof);
         for (int d = 0; d < kDof; ++d) q[d] = parent[d] + shift[d] + scale[d] * z[d];
+        if (common_.reflect_at_limits) reflect_into_limits(q);
         ok = valid_and_score(q, ws, loglik[p], seconds);
       }
       if (!ok) {  // the parent was valid: keep it rather than an impossible pose

@@ -397,6 +397,9 @@ class PfOptions:
     def noise_scale(self) -> float:
         ...
     @property
+    def reflect_at_limits(self) -> bool:
+        ...
+    @property
     def seed(self) -> int:
         ...
     @property
@@ -441,6 +444,9 @@ class ApfOptions:
         ...
     @property
     def p0_scale(self) -> float:
+        ...
+    @property
+    def reflect_at_limits(self) -> bool:
         ...
     @property
     def seed(self) -> int:

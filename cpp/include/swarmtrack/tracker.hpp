@@ -33,6 +33,7 @@ struct CommonOptions {
   int budget = 1000;                      // likelihood evaluations per frame (Estimate::evaluations)
   Dynamics dynamics = Dynamics::kFirstOrder;
   int max_redraws = 20;                   // PF/APF: redraws of an invalid particle's noise before keeping its parent
+  bool reflect_at_limits = false;         // PF/APF: mirror a DOF drawn past a joint limit back inside, not redraw
   void validate() const;
 };
 
@@ -92,6 +93,7 @@ class Tracker {
   // The hard prior of q and, when it holds, its log-likelihood on the kinematics the prior computed
   // (forward kinematics once). Adds the likelihood's part of the time to likelihood_seconds.
   bool valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const;
+  void reflect_into_limits(double* q) const;
   // The hard prior of up to kScoreBlock poses at once (q[k]: pose k's 31 values): valid[k] says whether
   // pose k is within the limits and does not intersect itself; then ws[slot[k]] holds its kinematics,
   // for the likelihood (slots 0, 1, ... in order, one per pose within the limits). Returns the
