@@ -104,19 +104,6 @@ void Tracker::reflect_into_limits(double* q) const {
   }
 }
 
-bool Tracker::valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const {
-  using clock = std::chrono::steady_clock;
-  if (!within_limits(model_, q)) return false;
-  const auto t0 = clock::now();
-  forward_kinematics(model_, q, ws);
-  const auto t1 = clock::now();
-  if (self_intersecting(model_, ws)) return false;  // these kinematics were the hard prior's alone
-  const auto t2 = clock::now();
-  loglik = likelihood_->evaluate_posed(ws);
-  likelihood_seconds += std::chrono::duration<double>((t1 - t0) + (clock::now() - t2)).count();
-  return true;
-}
-
 double Tracker::hard_prior_block(const double* const* q, int count, char* valid, Workspace* ws, int* slot) const {
   using clock = std::chrono::steady_clock;
   int posed = 0, passed = 0;
@@ -151,32 +138,59 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
   loglik.resize(n);
   const std::uint32_t frame = static_cast<std::uint32_t>(frame_);
   std::vector<double> clock = pass_clock();
+  // Blocks of up to kScoreBlock particles: their draws' hard prior in vector lanes (limits, kinematics,
+  // self-intersection), the invalid ones drawn again together. A draw is keyed by (particle, attempt), so
+  // the poses are those of drawing particle by particle.
+  using clock_type = std::chrono::steady_clock;
   likelihood_->pool().run(static_cast<std::size_t>(n), [&](std::size_t begin, std::size_t end, int worker) {
-    Workspace ws;
-    double parent[kDof], z[kDof];
+    Workspace ws[kScoreBlock];
+    double parent[kScoreBlock][kDof], z[kDof];
     double seconds = 0;
-    for (std::size_t i = begin; i < end; ++i) {
-      const int p = static_cast<int>(i);
-      std::copy_n(source.row(parent_of[i]).data(), kDof, parent);
-      if (adjust) adjust(p, parent, ws);
-      double* q = out.row(p).data();
-      bool ok = false;
-      for (int attempt = 0; attempt <= common_.max_redraws && !ok; ++attempt) {
-        rng_.normals(frame, static_cast<std::uint32_t>(p), iteration, Stream::kPropagate,
-                     static_cast<std::uint32_t>(attempt), z, kDof);
-        for (int d = 0; d < kDof; ++d) q[d] = parent[d] + shift[d] + scale[d] * z[d];
-        if (common_.reflect_at_limits) reflect_into_limits(q);
-        ok = valid_and_score(q, ws, loglik[p], seconds);
+    for (std::size_t b = begin; b < end; b += kScoreBlock) {
+      const int count = static_cast<int>(std::min<std::size_t>(kScoreBlock, end - b));
+      int pending[kScoreBlock], left = count;  // block members without a valid draw yet
+      for (int k = 0; k < count; ++k) {
+        const int p = static_cast<int>(b) + k;
+        std::copy_n(source.row(parent_of[static_cast<std::size_t>(p)]).data(), kDof, parent[k]);
+        if (adjust) adjust(p, parent[k], ws[0]);
+        pending[k] = k;
       }
-      if (!ok) {  // the parent was valid: keep it rather than an impossible pose
-        std::copy_n(parent, kDof, q);
-        const auto t0 = std::chrono::steady_clock::now();
-        loglik[p] = likelihood_->evaluate_one(q, ws);
-        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (int attempt = 0; attempt <= common_.max_redraws && left > 0; ++attempt) {
+        const double* q[kScoreBlock];
+        for (int i = 0; i < left; ++i) {
+          const int k = pending[i];
+          double* row = out.row(static_cast<Eigen::Index>(b) + k).data();
+          rng_.normals(frame, static_cast<std::uint32_t>(b + k), iteration, Stream::kPropagate,
+                       static_cast<std::uint32_t>(attempt), z, kDof);
+          for (int d = 0; d < kDof; ++d) row[d] = parent[k][d] + shift[d] + scale[d] * z[d];
+          if (common_.reflect_at_limits) reflect_into_limits(row);
+          q[i] = row;
+        }
+        char valid[kScoreBlock];
+        int slot[kScoreBlock];
+        seconds += hard_prior_block(q, left, valid, ws, slot);
+        int still = 0;
+        for (int i = 0; i < left; ++i) {
+          if (!valid[i]) {
+            pending[still++] = pending[i];
+            continue;
+          }
+          const auto t0 = clock_type::now();
+          loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_posed(ws[slot[i]]);
+          seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
+        }
+        left = still;
+      }
+      for (int i = 0; i < left; ++i) {  // the parent was valid: keep it rather than an impossible pose
+        double* row = out.row(static_cast<Eigen::Index>(b) + pending[i]).data();
+        std::copy_n(parent[pending[i]], kDof, row);
+        const auto t0 = clock_type::now();
+        loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_one(row, ws[0]);
+        seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
       }
     }
     clock[static_cast<std::size_t>(worker)] += seconds;
-  }, 1);
+  }, kPoseLanes);
   account(clock, n, n, est);
 }
 

@@ -90,9 +90,6 @@ class Tracker {
   // Helpers shared by the strategies.
   // Scores every row (wall time counted as likelihood time).
   void evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estimate& out);
-  // The hard prior of q and, when it holds, its log-likelihood on the kinematics the prior computed
-  // (forward kinematics once). Adds the likelihood's part of the time to likelihood_seconds.
-  bool valid_and_score(const double* q, Workspace& ws, double& loglik, double& likelihood_seconds) const;
   void reflect_into_limits(double* q) const;
   // The hard prior of up to kScoreBlock poses at once (q[k]: pose k's 31 values): valid[k] says whether
   // pose k is within the limits and does not intersect itself; then ws[slot[k]] holds its kinematics,
