@@ -90,6 +90,7 @@ class Tracker {
   // Helpers shared by the strategies.
   // Scores every row (wall time counted as likelihood time).
   void evaluate(const RowMatrixXd& poses, Eigen::VectorXd& loglik, Estimate& out);
+  // reflect_at_limits: each DOF of q past a joint limit mirrored back inside it (PF and APF draws).
   void reflect_into_limits(double* q) const;
   // The hard prior of up to kScoreBlock poses at once (q[k]: pose k's 31 values): valid[k] says whether
   // pose k is within the limits and does not intersect itself; then ws[slot[k]] holds its kinematics,
