@@ -191,3 +191,5 @@ def test_check_says_whether_keypoints_are_used(tmp_path, synthetic, monkeypatch,
     assert main(["check", str(root)]) == 0
     out = capsys.readouterr().out
     assert "silhouettes: estimated from the videos" in out and "keypoints: none (needs `swarmtrack fetch-models`" in out
+    assert main(["check", str(root), "--no-keypoints"]) == 0
+    assert "keypoints: none (--no-keypoints; docs/real-video.md)" in capsys.readouterr().out

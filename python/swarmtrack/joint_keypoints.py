@@ -55,3 +55,12 @@ class JointKeypoints:
         return {"detector": "MediaPipe BlazePose", "joints": list(LIMB_JOINTS),
                 "found_share": round(found / max(slots, 1), 3),
                 "left_right_swaps": int(np.asarray(self.swapped).any(-1).sum())}
+
+
+def summary_line(summary, turned_off=False) -> str:
+    """The line `swarmtrack track` and `check` print for a video project: the found share of `summary`
+    (JointKeypoints.summary), or why there are no keypoints."""
+    if summary:
+        return f"keypoints: BlazePose's joints in {summary['found_share']:.0%} of the views' frames"
+    why = "--no-keypoints" if turned_off else "needs `swarmtrack fetch-models` and pip install 'swarmtrack[models]'"
+    return f"keypoints: none ({why}; docs/real-video.md)"

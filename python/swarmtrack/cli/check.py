@@ -29,7 +29,7 @@ def add_parser(sub):
     return p
 
 
-def _lines(r):
+def _lines(r, keypoints_off=False):
     yield f"data set: {r['dataset']}" + (f" ({r['layout']}), {r['n_cameras']} cameras, {r['n_frames']} frames"
                                          if "layout" in r else ": could not be opened")
     for c in r.get("cameras", []):
@@ -51,9 +51,8 @@ def _lines(r):
                                  "estimated": "estimated from the videos (temporal background, visual hull)"}.get(
             r["silhouettes"], f"background model from {bg} frames per camera")
     if "keypoints" in r:
-        kp = r["keypoints"]
-        yield (f"keypoints: BlazePose's joints in {kp['found_share']:.0%} of the views' frames" if kp else
-               "keypoints: none (needs `swarmtrack fetch-models` and pip install 'swarmtrack[models]')")
+        from swarmtrack.joint_keypoints import summary_line
+        yield summary_line(r["keypoints"], keypoints_off)
     if "body" in r:
         b = r["body"]
         frozen = f", DOF {b['frozen_dofs']} fixed (min = max)" if b["frozen_dofs"] else ""
@@ -85,6 +84,6 @@ def run(args):
         json.dump(report, sys.stdout, indent=1)
         print()
     else:
-        for line in _lines(report):
+        for line in _lines(report, keypoints_off=load_options.get("keypoints") is False):
             print(line)
     return 0 if report["trackable"] else 2

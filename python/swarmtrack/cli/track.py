@@ -174,11 +174,8 @@ def run(args):
         print("stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in stages.items() if v is not None) +
               f" (loading {load_seconds:.1f} s in all)", file=sys.stdout)
         if seq.metadata.get("layout") == "pose2sim":
-            kp = seq.metadata.get("keypoints")
-            print(f"keypoints: BlazePose's joints in {kp['found_share']:.0%} of the views' frames" if kp else
-                  "keypoints: not used (" + ("--no-keypoints" if s.get("keypoints") is False else
-                                             "needs `swarmtrack fetch-models` and pip install 'swarmtrack[models]'")
-                  + "; docs/real-video.md)", file=sys.stdout)
+            from swarmtrack.joint_keypoints import summary_line
+            print(summary_line(seq.metadata.get("keypoints"), s.get("keypoints") is False), file=sys.stdout)
     if not quiet:
         err = result["mean_error_weighted_mm"]
         scored = (f"mean error {err:.1f} mm (Eq. 9), {result['mean_error_mm']:.1f} mm (mean pose)"
