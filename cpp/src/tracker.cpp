@@ -170,15 +170,14 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
         int slot[kScoreBlock];
         seconds += hard_prior_block(q, left, valid, ws, slot);
         int still = 0;
+        const auto t0 = clock_type::now();
         for (int i = 0; i < left; ++i) {
-          if (!valid[i]) {
+          if (valid[i])
+            loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_posed(ws[slot[i]]);
+          else
             pending[still++] = pending[i];
-            continue;
-          }
-          const auto t0 = clock_type::now();
-          loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_posed(ws[slot[i]]);
-          seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
         }
+        seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
         left = still;
       }
       for (int i = 0; i < left; ++i) {  // the parent was valid: keep it rather than an impossible pose
