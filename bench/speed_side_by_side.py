@@ -121,8 +121,13 @@ def main(argv=None) -> int:
             for name, folder in builds.items():
                 rounds[name].append(run_build(folder, args.frames, Path(site), args.brown))
                 print(f"round {r + 1}/{args.rounds}: {name} done", file=sys.stderr)
-    if args.brown:
-        return brown_table(rounds, args)
+    table = brown_table(rounds, args.brown) if args.brown else scene_table(rounds)
+    if args.json:
+        args.json.write_text(json.dumps({"baseline": str(args.baseline), "rounds": rounds, "medians": table}, indent=1))
+    return 0
+
+
+def scene_table(rounds: dict) -> dict:
     table = {}
     print("| tracker | threads | baseline frames/s | this frames/s | this / baseline |")
     print("|---|---:|---:|---:|---:|")
@@ -133,17 +138,15 @@ def main(argv=None) -> int:
             new = float(np.median([x[t][key] for x in rounds["this"]]))
             table[f"{t}_threads_{threads}"] = {"baseline": old, "this": new, "ratio": new / old}
             print(f"| {t.upper()} | {threads} | {old:.0f} | {new:.0f} | {new / old:.3f} |")
-    if args.json:
-        args.json.write_text(json.dumps({"baseline": str(args.baseline), "rounds": rounds, "medians": table}, indent=1))
-    return 0
+    return table
 
 
-def brown_table(rounds: dict, args) -> int:
+def brown_table(rounds: dict, folders) -> dict:
     table = {}
     print("| folder | tracker | threads | baseline frames/s (evaluations) | this frames/s (evaluations) "
           "| frames/s ratio | evaluations/s ratio |")
     print("|---|---|---:|---:|---:|---:|---:|")
-    for folder in args.brown:
+    for folder in folders:
         for t in TRACKERS:
             for threads in (1, 2):
                 fps, ev = (f"{folder}:fps_threads_{threads}", f"{folder}:evaluations_threads_{threads}")
@@ -154,9 +157,7 @@ def brown_table(rounds: dict, args) -> int:
                                                                  "evaluations_ratio": per_evaluation}
                 print(f"| {folder.name} | {t.upper()} | {threads} | {old[fps]:.0f} ({old[ev]:.0f}) "
                       f"| {new[fps]:.0f} ({new[ev]:.0f}) | {ratio:.3f} | {per_evaluation:.3f} |")
-    if args.json:
-        args.json.write_text(json.dumps({"baseline": str(args.baseline), "rounds": rounds, "medians": table}, indent=1))
-    return 0
+    return table
 
 
 if __name__ == "__main__":
