@@ -9,7 +9,8 @@ inside it (build it with CMake, Release, and copy the module there). The two bui
 `--frames` frames, features included, on 1 and 2 threads) in turn, `--rounds` times, each in a fresh
 process, so that a change in the machine's load moves both; the figures are the medians over the rounds,
 and the ratio is the installed build's over the baseline's. Each build runs with its own defaults (its preset
-"default" where it has presets).
+"default" where it has presets); `--preset paper` runs the installed build at the paper's settings instead,
+which is what a build from before the presets ran by default: the same work, so the ratio is the code's.
 
 With --brown, each build instead tracks each Brown-layout folder given (its frames and masks read once,
 before the timing), from its first frame's ground truth, seed 1: the median frame over the sequence,
@@ -35,6 +36,8 @@ import inspect, json, sys
 import swarmtrack
 from swarmtrack import benchmark
 wanted = dict(repeats=3, frames=int(sys.argv[1]), numpy_poses=20, with_binary=False, end_to_end_frames=0)
+if sys.argv[2] != "default":
+    wanted["preset"] = sys.argv[2]
 known = inspect.signature(benchmark.run).parameters
 result = benchmark.run(**{k: v for k, v in wanted.items() if k in known})
 json.dump({"module": swarmtrack._core.__file__, "trackers": result["trackers"]}, sys.stdout)
@@ -46,11 +49,12 @@ import json, sys, time
 import numpy as np
 import swarmtrack as st
 from swarmtrack.datasets import brown
+preset = sys.argv[2]
 try:
     from swarmtrack.presets import preset_likelihood
-    likelihood = preset_likelihood("default")
-except ImportError:  # a build from before the presets: the paper's likelihood
-    likelihood = {}
+    likelihood, by_preset = preset_likelihood(preset), {"preset": preset}
+except ImportError:  # a build from before the presets: the paper's settings
+    likelihood, by_preset = {}, {}
 result = {}
 for folder in json.loads(sys.argv[1]):
     seq = brown.load(folder)
@@ -59,7 +63,7 @@ for folder in json.loads(sys.argv[1]):
         row = result.setdefault(name, {})
         for threads in (1, 2):
             lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**likelihood, threads=threads))
-            tracker = st.make_tracker(name, lik, seq.motion_prior, seed=1)
+            tracker = st.make_tracker(name, lik, seq.motion_prior, seed=1, **by_preset)
             tracker.initialise(seq.initial_pose)
             seconds, evaluations = [], []
             for o in obs[1:]:
@@ -79,12 +83,15 @@ _NO_EDITABLE_REDIRECT = (
     "sys.meta_path[:] = [f for f in sys.meta_path if type(f).__name__ != 'ScikitBuildRedirectingFinder']\n")
 
 
-def run_build(python_dir: Path | None, frames: int, site: Path, brown_folders=None) -> dict:
-    """One benchmark run of the baseline in python_dir, or (None) of the swarmtrack this Python imports."""
+def run_build(python_dir: Path | None, frames: int, site: Path, brown_folders=None, preset="default") -> dict:
+    """One benchmark run of the baseline in python_dir (at its own defaults), or (None) of the swarmtrack
+    this Python imports, at preset."""
     env = dict(os.environ)
     if python_dir is not None:
         env["PYTHONPATH"] = f"{site}{os.pathsep}{python_dir}"
+        preset = "default"
     child = [_CHILD_BROWN, json.dumps([str(f) for f in brown_folders])] if brown_folders else [_CHILD, str(frames)]
+    child.append(preset)
     out = subprocess.run([sys.executable, "-c", *child], env=env, capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(f"speed_side_by_side: the build in {python_dir or 'this checkout'} failed:\n"
@@ -105,6 +112,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, help="write the per-round figures and the medians here")
     ap.add_argument("--brown", type=Path, nargs="+", metavar="FOLDER",
                     help="track these Brown-layout folders instead of the benchmark scene")
+    ap.add_argument("--preset", choices=("default", "paper"), default="default",
+                    help="the installed build's settings (the baseline always runs its own defaults)")
     args = ap.parse_args(argv)
     if not list((args.baseline / "swarmtrack").glob("_core*.so")):
         ap.error(f"--baseline {args.baseline}: no swarmtrack/_core*.so in it; build that checkout with CMake "
@@ -119,11 +128,11 @@ def main(argv=None) -> int:
         (Path(site) / "sitecustomize.py").write_text(_NO_EDITABLE_REDIRECT)
         for r in range(args.rounds):
             for name, folder in builds.items():
-                rounds[name].append(run_build(folder, args.frames, Path(site), args.brown))
+                rounds[name].append(run_build(folder, args.frames, Path(site), args.brown, args.preset))
                 print(f"round {r + 1}/{args.rounds}: {name} done", file=sys.stderr)
     table = brown_table(rounds, args.brown) if args.brown else scene_table(rounds)
     if args.json:
-        args.json.write_text(json.dumps({"baseline": str(args.baseline), "rounds": rounds, "medians": table}, indent=1))
+        args.json.write_text(json.dumps({"baseline": str(args.baseline), "preset": args.preset, "rounds": rounds, "medians": table}, indent=1))
     return 0
 
 

@@ -117,6 +117,10 @@ def test_bad_input(walk):
         st.ApfOptions(survival_rate=1.0)
     with pytest.raises(ValueError, match="survival_rate must be 0 \\(use beta\\) or in \\(0, 1\\)"):
         st.PfOptions(survival_rate=-0.1)
+    with pytest.raises(ValueError, match="part_spread_rate must be in \\[0, 1\\]"):
+        st.ApsoOptions(part_spread_rate=1.5)
+    with pytest.raises(ValueError, match="part_spread_scale must be > 0"):
+        st.PsoOptions(part_spread_scale=0)
     with pytest.raises(ValueError, match="dynamics must be"):
         st.PfOptions(dynamics="second_order")
     with pytest.raises(TypeError, match="unknown option 'alpha'"):

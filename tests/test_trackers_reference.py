@@ -66,10 +66,12 @@ def test_apsopf_frame_step_matches_reference(setup):
     np.testing.assert_allclose(est2.mean_pose, r2["mean_pose"], atol=TOL)
 
 
-@pytest.mark.parametrize("options", [{"crossover_rate": 0.8}, {"neighbours": 2}])
+@pytest.mark.parametrize("options", [{"crossover_rate": 0.8}, {"neighbours": 2},
+                                     {"part_spread_rate": 0.4, "part_spread_scale": 3.0}])
 def test_swarm_variants_match_reference(setup, options):
-    # Crossover of body parts after each move and the ring topology (SwarmOptions), against the
-    # reference; without them the same seed gives another result, so the variant did act.
+    # Crossover of body parts after each move, the ring topology and the re-spread of body parts at the
+    # start (SwarmOptions), against the reference; without them the same seed gives another result, so
+    # the variant did act.
     s = setup
     tracker = st.APSOPF(s["lik"], s["prior"], st.ApsoOptions(seed=11, **options))
     tracker.initialise(s["start"])

@@ -50,6 +50,8 @@ void swarm_fields(OptionsBinder<T>& b, Swarm swarm) {
       .template field<double>("root_first", [swarm](T& o) -> double& { return swarm(o).root_first; })
       .template field<double>("crossover_rate", [swarm](T& o) -> double& { return swarm(o).crossover_rate; })
       .template field<int>("neighbours", [swarm](T& o) -> int& { return swarm(o).neighbours; })
+      .template field<double>("part_spread_rate", [swarm](T& o) -> double& { return swarm(o).part_spread_rate; })
+      .template field<double>("part_spread_scale", [swarm](T& o) -> double& { return swarm(o).part_spread_scale; })
       .template field<bool>("early_stop", [swarm](T& o) -> bool& { return swarm(o).early_stop; })
       .template field<double>("stop_tolerance", [swarm](T& o) -> double& { return swarm(o).stop_tolerance; })
       .template field<int>("stop_patience", [swarm](T& o) -> int& { return swarm(o).stop_patience; })

@@ -32,6 +32,9 @@ void SwarmOptions::validate() const {
   if (neighbours < 0 || 2 * neighbours + 1 > particles)
     throw std::invalid_argument("neighbours must be in [0, (particles - 1) / 2], got " + std::to_string(neighbours));
   if (!(crossover_rate >= 0 && crossover_rate <= 1)) throw std::invalid_argument("crossover_rate must be in [0, 1]");
+  if (!(part_spread_rate >= 0 && part_spread_rate <= 1)) throw std::invalid_argument("part_spread_rate must be in [0, 1]");
+  if (!(std::isfinite(part_spread_scale) && part_spread_scale > 0))
+    throw std::invalid_argument("part_spread_scale must be > 0");
   if (!(stop_tolerance >= 0)) throw std::invalid_argument("stop_tolerance must be >= 0");
   if (stop_patience < 1) throw std::invalid_argument("stop_patience must be >= 1");
   if (min_iterations < 1) throw std::invalid_argument("min_iterations must be >= 1");
@@ -75,8 +78,18 @@ class SwarmTracker::Frame {
     double noise[4 * kNoiseBlocks];
     t_.rng_.normal_blocks(frame_, static_cast<std::uint32_t>(i), 0, Stream::kPropagate, 0, noise, kNoiseBlocks);
     double* xi = x.row(i).data();
-    for (int d = 0; d < kDof; ++d)
-      xi[d] = t_.pbest_(i, d) + shift_[d] + (root_iterations_ > 0 && !is_root(d) ? 0.0 : t_.p0_[d] * noise[d]);
+    int wide_begin = 0, wide_end = 0;  // the DOFs of a re-spread body part
+    if (t_.swarm_.part_spread_rate > 0) {
+      const auto u = t_.rng_.uniforms(frame_, static_cast<std::uint32_t>(i), 0, Stream::kPartSpread, 0, 0);
+      if (u[0] < t_.swarm_.part_spread_rate) {
+        const int p = std::min(kBodyParts - 1, static_cast<int>(u[1] * kBodyParts));
+        wide_begin = kBodyPartDofs[p][0], wide_end = kBodyPartDofs[p][1];
+      }
+    }
+    for (int d = 0; d < kDof; ++d) {
+      const double scale = d >= wide_begin && d < wide_end ? t_.swarm_.part_spread_scale : 1.0;
+      xi[d] = t_.pbest_(i, d) + shift_[d] + (root_iterations_ > 0 && !is_root(d) ? 0.0 : scale * t_.p0_[d] * noise[d]);
+    }
     return xi;
   }
 

@@ -11,7 +11,7 @@ import numpy as np
 from swarmtrack.reference.periodic import attractor_near, weighted_mean
 
 MASK = np.uint64(0xFFFFFFFF)
-STREAM = {"propagate": 1, "resample": 2, "velocity": 3, "replace": 4, "crossover": 5}
+STREAM = {"propagate": 1, "resample": 2, "velocity": 3, "replace": 4, "crossover": 5, "part_spread": 6}
 
 
 def philox4x32_10(counter, key):
@@ -138,6 +138,18 @@ def _cross_over(x, pbest, rate, streams, frame, iteration):
     return out
 
 
+def _part_spread_scales(n, rate, scale, streams, frame):
+    """Per particle and DOF, the factor on P_0 at a frame's start: scale on one random body part of the
+    particles that re-spread one (probability rate), 1 elsewhere (SwarmOptions.part_spread_rate)."""
+    out = np.ones((n, 31))
+    if rate > 0:
+        u = streams.uniforms(frame, np.arange(n), 0, "part_spread", 0, 0)
+        for i in np.flatnonzero(u[:, 0] < rate):
+            a, b = BODY_PARTS[min(len(BODY_PARTS) - 1, int(u[i, 1] * len(BODY_PARTS)))]
+            out[i, a:b] = scale
+    return out
+
+
 def _ring_best(fp, k):
     """For each particle i, the best of particles i - k .. i + k (cyclic; the first in that order on a tie)."""
     n = len(fp)
@@ -155,16 +167,19 @@ def _normalise(loglik, beta=1.0):
 
 def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_fn, particles=50, budget=1000,
                 alpha0=0.8, beta0=0.5, p0_scale=1.0, clamp_fraction=1 / 3, early_stop=True, stop_tolerance=1e-3,
-                stop_patience=3, min_iterations=5, crossover_rate=0.0, neighbours=0, periodic=()):
+                stop_patience=3, min_iterations=5, crossover_rate=0.0, neighbours=0, part_spread_rate=0.0,
+                part_spread_scale=3.0, periodic=()):
     """Algorithm 1 for one frame (crossover_rate > 0: body parts of random partners' personal bests after
     each move, SwarmOptions.crossover_rate; neighbours > 0: a ring topology, SwarmOptions.neighbours;
-    periodic: the model's periodic DOFs). Returns dict(particles=personal bests, weights, log_likelihoods,
+    part_spread_rate > 0: the start re-spreads body parts, SwarmOptions.part_spread_rate; periodic: the
+    model's periodic DOFs). Returns dict(particles=personal bests, weights, log_likelihoods,
     mean_pose, iterations, evaluations, best_per_iteration)."""
     s = Streams(seed)
     n, M = particles, budget // particles
     idx = np.arange(n)
     p0 = p0_scale * np.asarray(max_abs_diff)
-    x = pbest_prev + shift + p0 * s.normals(frame, idx, 0, "propagate", 0, 31)   # x ~ N(p_{t-1}, P_0)
+    wide = _part_spread_scales(n, part_spread_rate, part_spread_scale, s, frame)
+    x = pbest_prev + shift + wide * p0 * s.normals(frame, idx, 0, "propagate", 0, 31)   # x ~ N(p_{t-1}, P_0)
     x = _replace_invalid(x, pbest_prev, valid_fn, s, frame, 0)
     v = np.zeros_like(x)
     vmax = clamp_fraction * np.asarray(max_abs_diff)
