@@ -132,7 +132,8 @@ def main(argv=None) -> int:
                 print(f"round {r + 1}/{args.rounds}: {name} done", file=sys.stderr)
     table = brown_table(rounds, args.brown) if args.brown else scene_table(rounds)
     if args.json:
-        args.json.write_text(json.dumps({"baseline": str(args.baseline), "preset": args.preset, "rounds": rounds, "medians": table}, indent=1))
+        record = {"baseline": str(args.baseline), "preset": args.preset, "rounds": rounds, "medians": table}
+        args.json.write_text(json.dumps(record, indent=1))
     return 0
 
 
