@@ -49,3 +49,18 @@ def test_refusals(baseline, tmp_path, capsys):
     with pytest.raises(SystemExit):
         sbs.main(["--baseline", str(baseline), "--brown", str(tmp_path)])
     assert f"--brown {tmp_path}: not a Brown-layout folder (no CALIB/ in it)" in capsys.readouterr().err
+
+
+def test_preset_paper_runs_this_build_at_the_papers_settings(baseline, tmp_path, capsys):
+    # The baseline (this build) keeps its defaults, where APSOPF runs its whole budget; at the paper's
+    # settings this build's APSOPF stops early, so it used fewer evaluations per frame.
+    folder = export_brown(make_sequence(frames=4, seed=0, n_cameras=2, width=128, height=96, backgrounds=2),
+                          tmp_path / "walk")
+    out = tmp_path / "sbs.json"
+    argv = ["--baseline", str(baseline), "--rounds", "1", "--brown", str(folder), "--json", str(out)]
+    assert sbs.main([*argv, "--preset", "paper"]) == 0
+    record = json.loads(out.read_text())
+    assert record["preset"] == "paper"
+    cell = record["medians"]["walk:apsopf_threads_1"]
+    key = f"{folder}:evaluations_threads_1"
+    assert cell["baseline"][key] == 1000 and cell["this"][key] < 1000
