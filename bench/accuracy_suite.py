@@ -1,7 +1,7 @@
 """The accuracy suite (swarmtrack.suite): every sequence x tracker x seed at one budget, and PARSEC bodytrack
 on the same exported folders when a binary is given (bench/bodytrack_peer.py says how to build it).
 
-  python bench/accuracy_suite.py [--out suite-out] [--seeds 5] [--frames 100] [--budget 1000]
+  python bench/accuracy_suite.py [--out suite-out] [--seeds 5] [--first-seed 1] [--frames 100] [--budget 1000]
          [--preset default|paper] [--sequences walk,dm-run] [--trackers pf,apf,psopf,apsopf]
          [--option TRACKER:KEY=VALUE] [--likelihood KEY=VALUE]
          [--bodytrack BIN] [--bodytrack-particles 200,4000]
@@ -59,7 +59,8 @@ def parse_options(items) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="suite-out")
-    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=5, help="tracker seeds per cell row (default 5)")
+    ap.add_argument("--first-seed", type=int, default=1, help="the first tracker seed (default 1)")
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--budget", type=int, default=1000)
     ap.add_argument("--preset", default="default", choices=("default", "paper"))
@@ -92,7 +93,7 @@ def main(argv=None) -> int:
     try:
         result = suite.run_suite(out, sequences=names, trackers=args.trackers.split(","), seeds=args.seeds,
                                  frames=args.frames, budget=args.budget, preset=args.preset, options=options,
-                                 held_out=args.held_out, likelihood=likelihood,
+                                 held_out=args.held_out, likelihood=likelihood, first_seed=args.first_seed,
                                  progress=lambda s: print(s, flush=True))
     except (ValueError, TypeError) as exc:  # a bad sequence name, option or cell
         print(f"accuracy_suite: {exc}", file=sys.stderr)
@@ -107,8 +108,9 @@ def main(argv=None) -> int:
     rows = suite.summarise(result["cells"], extra)
     table = suite.markdown(rows)
     given = "".join(f", {k}={v}" for k, v in likelihood.items())
+    seeds = f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}"
     write_atomically(out / "table.md", f"preset {args.preset}{given}, {args.budget} evaluations per frame, "
-                     f"{args.frames} frames, {args.seeds} seeds, held out {args.held_out}\n\n" + table)
+                     f"{args.frames} frames, {seeds}, held out {args.held_out}\n\n" + table)
     write_atomically(out / "table.json", json.dumps(rows, indent=1) + "\n")
     suite.plot(rows, out / "suite.png")
     print(table)

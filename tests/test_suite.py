@@ -38,6 +38,10 @@ def test_cells_resume_and_refuse_another_configuration(result):
     with pytest.raises(ValueError, match="a cell of another configuration"):
         suite.run_suite(out, sequences=["walk-camouflage"], trackers=["apf"], seeds=1, frames=FRAMES,
                         preset="paper", progress=lambda s: None)
+    later = suite.run_suite(out, sequences=["walk-camouflage"], trackers=["apf"], seeds=1, first_seed=3,
+                            frames=FRAMES, progress=lambda s: None)
+    assert list(later["cells"]) == [("walk-camouflage", "apf", 3)]
+    assert later["cells"][("walk-camouflage", "apf", 3)] == r["cells"][("walk-camouflage", "apf", 3)]
     stamp = json.loads((out / "data" / "walk-camouflage" / "suite.json").read_text())
     assert stamp["frames"] == FRAMES
 

@@ -17,10 +17,6 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   and a ring topology (each particle is drawn to the best of its 2 neighbours on either side, not to the
   swarm's best); and the velocity clamped at half the learned maximum step rather than a third, APSOPF
   also with 3 neighbours on either side (both explore longer; 3 neighbours did not help PSOPF);
-- APSOPF: at each frame's start, 4 particles in 10 spread one random body part (a leg, an arm, the
-  thorax with the head) 3 times wider (`part_spread_rate`), so that a limb the swarm holds in the wrong
-  place, e.g. a swing leg kept straight, can be found again (the walks' mean fell by 1-2 mm over three
-  sets of seeds; PSOPF's fast motion got worse with it);
 - PF: the horizontal dynamics too, its weights sharpened to a survival rate of 0.1 each frame (the beta
   an APF layer would pick; the paper's exp(log w) is nearly flat at this likelihood's scale, so the
   particles drift off the subject on every walk) and the diffusion at 2.5 times the learned inter-frame
@@ -43,7 +39,7 @@ PRESETS = {
         "pf": {**_POSITION, "survival_rate": 0.1, "noise_scale": 2.5},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
         "psopf": {**_POSITION, **_KEEP_APART},
-        "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3, "part_spread_rate": 0.4},
+        "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3},
     },
     "paper": {"pf": {}, "apf": {}, "psopf": {}, "apsopf": {}},
 }

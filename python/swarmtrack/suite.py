@@ -163,11 +163,12 @@ def cell_config(spec, frames, algorithm, seed, budget, preset, options, likeliho
 
 
 def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, budget=1000, options=None,
-              preset="default", data_dir=None, progress=print, held_out=0, likelihood=None) -> dict:
+              preset="default", data_dir=None, progress=print, held_out=0, likelihood=None, first_seed=1) -> dict:
     """Run every (sequence, tracker, seed) cell not yet written; return {"cells": ..., "table": ...}.
 
     preset: the trackers' settings (swarmtrack.presets); options: {tracker: {option: value}} on top;
     likelihood: st.LikelihoodOptions fields for every tracker, on top of the preset's;
+    seeds: how many tracker seeds, first_seed .. first_seed + seeds - 1;
     held_out: when not 0, every sequence is made again with its seed plus held_out (another subject, room,
     motion variation and noise: frames no setting was chosen on), named e.g. "walk+1000"."""
     from swarmtrack.datasets import brown
@@ -183,7 +184,7 @@ def run_suite(out_dir, sequences=None, trackers=TRACKERS, seeds=5, frames=100, b
         seq, observations = None, None
         for algorithm in trackers:
             opts = dict(options.get(algorithm, {}))
-            for seed in range(1, int(seeds) + 1):
+            for seed in range(int(first_seed), int(first_seed) + int(seeds)):
                 path = out / "cells" / spec.name / f"{algorithm}-s{seed}.json"
                 config = cell_config(spec, frames, algorithm, seed, budget, preset, opts, likelihood)
                 if path.is_file():
