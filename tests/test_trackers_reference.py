@@ -69,7 +69,7 @@ def test_apsopf_frame_step_matches_reference(setup):
 @pytest.mark.parametrize("options", [{"crossover_rate": 0.8}, {"neighbours": 2},
                                      {"part_spread_rate": 0.4, "part_spread_scale": 3.0}])
 def test_swarm_variants_match_reference(setup, options):
-    # Crossover of body parts after each move, the ring topology and the re-spread of body parts at the
+    # Crossover of body parts after each move, the ring topology and the re-spread of limbs at the
     # start (SwarmOptions), against the reference; without them the same seed gives another result, so
     # the variant did act.
     s = setup
@@ -83,6 +83,17 @@ def test_swarm_variants_match_reference(setup, options):
     np.testing.assert_allclose(est.particles, r["particles"], atol=TOL)
     np.testing.assert_allclose(est.mean_pose, r["mean_pose"], atol=TOL)
     assert np.abs(r["particles"] - plain["particles"]).max() > 1e-3
+
+
+def test_part_spread_widens_one_limb_of_some_particles():
+    # Rate 0.4 over 2000 particles: about 40% get one limb (a leg or an arm) 3 times wider, every other
+    # DOF (the root, the thorax and the head) as it was, and each limb about equally often.
+    wide = ref._part_spread_scales(2000, 0.4, 3.0, ref.Streams(7), 1)
+    spread = wide.max(axis=1) == 3.0
+    assert 0.35 < spread.mean() < 0.45
+    assert np.all(wide[:, :6] == 1) and np.all(wide[:, 26:] == 1)
+    counts = [np.all(wide[:, a:b] == 3.0, axis=1).sum() for a, b in ref.BODY_PARTS[:4]]
+    assert sum(counts) == spread.sum() and min(counts) > 0.8 * spread.sum() / 4
 
 
 @pytest.mark.parametrize("dynamics, moved", [("first_order_position", slice(3, 6)),

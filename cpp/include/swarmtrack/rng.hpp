@@ -35,7 +35,7 @@ enum class Stream : std::uint32_t {
   kVelocity = 3,    // r1, r2, r3 of a PSO velocity
   kReplace = 4,     // choice of a valid particle to replace an invalid one
   kCrossover = 5,   // crossover decisions (APF, swarms)
-  kPartSpread = 6,  // which particle re-spreads which body part (swarms)
+  kPartSpread = 6,  // which particle re-spreads which limb (swarms)
 };
 
 class CounterRng {

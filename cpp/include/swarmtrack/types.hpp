@@ -15,6 +15,7 @@ constexpr int kMarkers = 15;  // HumanEva evaluation markers
 // legs, the two arms, and the thorax with the head.
 constexpr int kBodyParts = 5;
 constexpr int kBodyPartDofs[kBodyParts][2] = {{6, 10}, {10, 14}, {14, 20}, {20, 26}, {26, 31}};
+constexpr int kLimbParts = 4;  // the first four body parts: the legs and the arms
 
 using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using PoseVector = Eigen::Matrix<double, kDof, 1>;

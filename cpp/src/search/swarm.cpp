@@ -82,7 +82,7 @@ class SwarmTracker::Frame {
     if (t_.swarm_.part_spread_rate > 0) {
       const auto u = t_.rng_.uniforms(frame_, static_cast<std::uint32_t>(i), 0, Stream::kPartSpread, 0, 0);
       if (u[0] < t_.swarm_.part_spread_rate) {
-        const int p = std::min(kBodyParts - 1, static_cast<int>(u[1] * kBodyParts));
+        const int p = std::min(kLimbParts - 1, static_cast<int>(u[1] * kLimbParts));
         wide_begin = kBodyPartDofs[p][0], wide_end = kBodyPartDofs[p][1];
       }
     }

@@ -139,13 +139,15 @@ def _cross_over(x, pbest, rate, streams, frame, iteration):
 
 
 def _part_spread_scales(n, rate, scale, streams, frame):
-    """Per particle and DOF, the factor on P_0 at a frame's start: scale on one random body part of the
-    particles that re-spread one (probability rate), 1 elsewhere (SwarmOptions.part_spread_rate)."""
+    """Per particle and DOF, the factor on P_0 at a frame's start: scale on one random limb (the first four
+    body parts: legs and arms) of the particles that re-spread one (probability rate), 1 elsewhere
+    (SwarmOptions.part_spread_rate)."""
     out = np.ones((n, 31))
+    limbs = BODY_PARTS[:4]
     if rate > 0:
         u = streams.uniforms(frame, np.arange(n), 0, "part_spread", 0, 0)
         for i in np.flatnonzero(u[:, 0] < rate):
-            a, b = BODY_PARTS[min(len(BODY_PARTS) - 1, int(u[i, 1] * len(BODY_PARTS)))]
+            a, b = limbs[min(len(limbs) - 1, int(u[i, 1] * len(limbs)))]
             out[i, a:b] = scale
     return out
 
@@ -171,7 +173,7 @@ def apsopf_step(pbest_prev, shift, frame, seed, max_abs_diff, loglik_fn, valid_f
                 part_spread_scale=3.0, periodic=()):
     """Algorithm 1 for one frame (crossover_rate > 0: body parts of random partners' personal bests after
     each move, SwarmOptions.crossover_rate; neighbours > 0: a ring topology, SwarmOptions.neighbours;
-    part_spread_rate > 0: the start re-spreads body parts, SwarmOptions.part_spread_rate; periodic: the
+    part_spread_rate > 0: the start re-spreads limbs, SwarmOptions.part_spread_rate; periodic: the
     model's periodic DOFs). Returns dict(particles=personal bests, weights, log_likelihoods,
     mean_pose, iterations, evaluations, best_per_iteration)."""
     s = Streams(seed)

@@ -22,9 +22,9 @@ struct SwarmOptions {
   // the particle (kBodyPartDofs) is, with probability 1/2, replaced by that part of a random partner's
   // personal best as it stood after the last iteration (0: off, the paper's search).
   double crossover_rate = 0;
-  // Re-spread of body parts at each frame's start: with this probability a particle draws one body part
-  // (kBodyPartDofs, chosen at random) with part_spread_scale times P_0, so that a limb the swarm holds in
-  // the wrong place can be found again (0: off, the paper's search).
+  // Re-spread of limbs at each frame's start: with this probability a particle draws one limb (a leg or
+  // an arm of kBodyPartDofs, chosen at random) with part_spread_scale times P_0, so that a limb the swarm
+  // holds in the wrong place can be found again (0: off, the paper's search).
   double part_spread_rate = 0;
   double part_spread_scale = 3;
   // The social term's attractor: 0 the global best (the paper), k > 0 the best personal best of the
