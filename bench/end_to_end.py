@@ -79,8 +79,10 @@ def main(argv=None):
         options["read_ahead"] = not args.sequential
     observations = [seq.observation(t) for t in range(len(seq))] if args.alone else None
     try:                        # the likelihood options track_sequence uses (older builds: the defaults)
-        from swarmtrack.presets import preset_likelihood
-        likelihood = preset_likelihood("default")
+        from swarmtrack import presets
+        likelihood = presets.preset_likelihood("default")
+        if hasattr(presets, "with_floor"):
+            likelihood = presets.with_floor(likelihood, seq.body, seq.initial_pose)
     except ImportError:
         likelihood = {}
     with tempfile.TemporaryDirectory() as out:

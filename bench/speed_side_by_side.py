@@ -51,13 +51,15 @@ import swarmtrack as st
 from swarmtrack.datasets import brown
 preset = sys.argv[2]
 try:
-    from swarmtrack.presets import preset_likelihood
-    likelihood, by_preset = preset_likelihood(preset), {"preset": preset}
+    from swarmtrack import presets
+    likelihood, by_preset = presets.preset_likelihood(preset), {"preset": preset}
 except ImportError:  # a build from before the presets: the paper's settings
-    likelihood, by_preset = {}, {}
+    presets, likelihood, by_preset = None, {}, {}
 result = {}
 for folder in json.loads(sys.argv[1]):
     seq = brown.load(folder)
+    if hasattr(presets, "with_floor"):  # the floor term's floor from the start pose, as track_sequence
+        likelihood = presets.with_floor(presets.preset_likelihood(preset), seq.body, seq.initial_pose)
     obs = [seq.observation(t) for t in range(len(seq))]
     for name in ("pf", "apf", "psopf", "apsopf"):
         row = result.setdefault(name, {})

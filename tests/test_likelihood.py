@@ -177,6 +177,27 @@ def test_keypoint_term_matches_reference(scene, observation, body):
     assert np.all(terms[:, 3, 5] == 0) and np.all(terms[:, :3, 5] > 0)   # camera 3 has no keypoints
 
 
+def test_floor_term_matches_reference_and_charges_only_below_the_floor(scene, observation, body):
+    rng = np.random.default_rng(6)
+    ankles = np.asarray(body.joint_centres(scene.pose))[[4, 7], 2]
+    floor = dict(floor_weight=5.0, floor_z=float(ankles.min() + 30.0), floor_scale_mm=40.0)  # one ankle 30 mm under
+    on = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(foreground_weight=0.5, **floor))
+    off = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(foreground_weight=0.5))
+    for lik in (on, off):
+        lik.set_observation(observation)
+    poses = _perturbed(body, scene.pose, rng, 40, 3.0)
+    ref = log_likelihood(poses, body, scene.cameras, *_maps(observation, 4), foreground_weight=0.5, **floor)
+    np.testing.assert_allclose(on.evaluate(poses), ref, rtol=0, atol=1e-9)
+    below = np.maximum(0.0, floor["floor_z"] - np.asarray(body.joint_centres(poses))[:, [4, 7], 2]) / 40.0
+    np.testing.assert_allclose(off.evaluate(poses) - on.evaluate(poses), 5.0 * (below**2).sum(1), atol=1e-9)
+    assert np.any(below.sum(1) > 0) and np.all(np.isfinite(below))
+    np.testing.assert_array_equal(on.terms(scene.pose), off.terms(scene.pose))  # not a camera's term
+    raised = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(foreground_weight=0.5, floor_weight=5.0,
+                                                                     floor_z=float(ankles.min() - 1.0)))
+    raised.set_observation(observation)
+    assert raised.evaluate(scene.pose[None])[0] == off.evaluate(scene.pose[None])[0]  # both ankles above it
+
+
 def test_keypoint_term_draws_the_joints_to_the_detections(scene, observation, body):
     rng = np.random.default_rng(5)
     obs, _ = _with_keypoints(scene, observation, body, scene.pose, 0.0, rng)
@@ -262,6 +283,12 @@ def test_bad_input(scene, observation, body):
     for name in ("edge_cost_exponent", "silhouette_cost_exponent"):
         with pytest.raises(ValueError, match=rf"{name} must be in \(0, 16\], got 0"):
             st.LikelihoodOptions(**{name: 0.0})
+    with pytest.raises(ValueError, match="floor_weight must be finite and >= 0, got -1"):
+        st.LikelihoodOptions(floor_weight=-1.0)
+    with pytest.raises(ValueError, match="floor_scale_mm must be finite and > 0"):
+        st.LikelihoodOptions(floor_scale_mm=0.0)
+    with pytest.raises(ValueError, match=r"floor_z must be finite \(mm\)"):
+        st.LikelihoodOptions(floor_z=float("nan"))
     # Out-of-limit poses are evaluated: the search decides what to do with them.
     out = scene.pose.copy()
     out[9] = 1.0

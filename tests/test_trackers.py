@@ -150,6 +150,20 @@ def test_a_run_configuration_holds_the_presets_resolved_options(walk):
     assert make_config(seq, "apf", 0, 1000, None, {"layers": 4}, preset="paper")["options"] == {"layers": 4}
 
 
+def test_the_floor_term_is_set_from_the_start_pose(walk):
+    from swarmtrack.presets import FLOOR_TOLERANCE_MM, preset_likelihood, with_floor
+    from swarmtrack.tracking import make_config
+    seq, _ = walk
+    ankles = np.asarray(seq.body.joint_centres(seq.initial_pose))[[4, 7], 2]
+    likelihood = make_config(seq, "apsopf", 0, 1000, None)["likelihood_options"]
+    assert likelihood["floor_weight"] > 0
+    assert likelihood["floor_z"] == pytest.approx(ankles.min() - FLOOR_TOLERANCE_MM)
+    assert "floor_z" not in make_config(seq, "apsopf", 0, 1000, None, preset="paper")["likelihood_options"]
+    given = with_floor(preset_likelihood("default", {"floor_z": 5.0}), seq.body, seq.initial_pose)
+    assert given["floor_z"] == 5.0
+    assert with_floor(preset_likelihood("default"), seq.body, None)["floor_weight"] == 0.0  # no start pose
+
+
 
 @pytest.mark.parametrize("name", ["pf", "apf"])
 def test_reflect_at_limits_keeps_draws_past_a_limit(walk, name):

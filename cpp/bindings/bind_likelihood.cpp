@@ -27,6 +27,9 @@ void bind_likelihood(py::module_& m) {
         .field<int>("foreground_points", [](LikelihoodOptions& o) -> int& { return o.foreground_points; })
         .field<double>("keypoint_weight", [](LikelihoodOptions& o) -> double& { return o.keypoint_weight; })
         .field<double>("keypoint_sigma_px", [](LikelihoodOptions& o) -> double& { return o.keypoint_sigma_px; })
+        .field<double>("floor_weight", [](LikelihoodOptions& o) -> double& { return o.floor_weight; })
+        .field<double>("floor_z", [](LikelihoodOptions& o) -> double& { return o.floor_z; })
+        .field<double>("floor_scale_mm", [](LikelihoodOptions& o) -> double& { return o.floor_scale_mm; })
         .field<int>("threads", [](LikelihoodOptions& o) -> int& { return o.threads; });
     b.finish([](const LikelihoodOptions& o) { o.validate(); });
   }

@@ -210,6 +210,11 @@ void LikelihoodOptions::validate() const {
     throw std::invalid_argument("keypoint_weight must be finite and >= 0, got " + std::to_string(keypoint_weight));
   if (!(std::isfinite(keypoint_sigma_px) && keypoint_sigma_px > 0))
     throw std::invalid_argument("keypoint_sigma_px must be finite and > 0, got " + std::to_string(keypoint_sigma_px));
+  if (!(std::isfinite(floor_weight) && floor_weight >= 0))
+    throw std::invalid_argument("floor_weight must be finite and >= 0, got " + std::to_string(floor_weight));
+  if (!std::isfinite(floor_z)) throw std::invalid_argument("floor_z must be finite (mm)");
+  if (!(std::isfinite(floor_scale_mm) && floor_scale_mm > 0))
+    throw std::invalid_argument("floor_scale_mm must be finite and > 0, got " + std::to_string(floor_scale_mm));
   for (const auto& [name, exponent] : {std::pair{"edge_cost_exponent", edge_cost_exponent},
                                        std::pair{"silhouette_cost_exponent", silhouette_cost_exponent}})
     if (!(std::isfinite(exponent) && exponent > 0 && exponent <= 16))
@@ -345,6 +350,16 @@ double Likelihood::keypoint_term(const Workspace& ws, int c) const {
   return weight > 0 ? options_.keypoint_weight * cost / weight : 0.0;
 }
 
+double Likelihood::floor_term(const Workspace& ws) const {
+  if (options_.floor_weight == 0) return 0.0;
+  double cost = 0;
+  for (int j : {kLeftAnkle, kRightAnkle}) {
+    const double below = std::max(0.0, options_.floor_z - ws.joints[j].z()) / options_.floor_scale_mm;
+    cost += below * below;
+  }
+  return options_.floor_weight * cost;
+}
+
 template <typename Sink>
 double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
   const bool occlusion = options_.self_occlusion;
@@ -434,7 +449,7 @@ double Likelihood::evaluate_with(const Workspace& ws, Sink& sink) const {
     sink.camera(c, w.edge, w.silhouette, static_cast<double>(sums.edge_n), static_cast<double>(sums.sil_n), wf, wk);
     total += w.edge + w.silhouette + wf + wk;
   }
-  return -total;
+  return -(total + floor_term(ws));
 }
 
 double Likelihood::evaluate_one(const double* q, Workspace& ws) const {

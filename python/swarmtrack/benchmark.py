@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmtrack.presets import preset_likelihood
+from swarmtrack.presets import preset_likelihood, with_floor
 
 
 def _median_seconds(fn, repeats):
@@ -79,7 +79,8 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
         for name in ("pf", "apf", "psopf", "apsopf"):
             runs = []
             for r in range(rounds):
-                options = st.LikelihoodOptions(**preset_likelihood(preset), threads=threads)
+                options = st.LikelihoodOptions(**with_floor(preset_likelihood(preset), disk.body, disk.initial_pose),
+                                               threads=threads)
                 lik = st.Likelihood(disk.body, disk.cameras, options)
                 tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
                 tracker.initialise(disk.initial_pose)
@@ -117,7 +118,8 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
                           "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
               "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats, "preset": preset,
                            "likelihood": repr(st.LikelihoodOptions()),
-                           "tracker_likelihood": repr(st.LikelihoodOptions(**preset_likelihood(preset))),
+                           "tracker_likelihood": repr(st.LikelihoodOptions(**with_floor(preset_likelihood(preset),
+                                                                                          body, scene.pose))),
                            "features": repr(st.FeatureOptions())}}
 
     say("features")
@@ -146,7 +148,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     # The preset's likelihood (the trackers'), against the paper's on one thread, alternating repeat by
     # repeat so that the machine's load moves both alike.
     paper, tracked = (st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**kw, threads=1))
-                      for kw in ({}, preset_likelihood(preset)))
+                      for kw in ({}, with_floor(preset_likelihood(preset), body, scene.pose)))
     paper.set_observation(obs), tracked.set_observation(obs)
     seconds = {"paper": [], "preset": []}
     for _ in range(repeats + 1):
@@ -169,7 +171,8 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         row = {}
         for threads in (1, 2):
             fx = extractors[threads]
-            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**preset_likelihood(preset), threads=threads))
+            options = with_floor(preset_likelihood(preset), body, scene.pose)
+            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options, threads=threads))
             tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, outside, iterations = [], [], []

@@ -46,9 +46,30 @@ PRESETS = {
 
 
 LIKELIHOOD = {
-    "default": {"foreground_weight": 0.5, "keypoint_weight": 1.0, "keypoint_sigma_px": 15.0},
+    "default": {"foreground_weight": 0.5, "keypoint_weight": 1.0, "keypoint_sigma_px": 15.0, "floor_weight": 5.0},
     "paper": {},
 }
+# How far below the start pose's lower ankle the floor term's floor lies: the walks' ankles dip 7-10 mm
+# below their height in a first frame.
+FLOOR_TOLERANCE_MM = 20.0
+
+
+def with_floor(likelihood: dict, body, start_pose) -> dict:
+    """The likelihood options with the floor term's floor_z set from the start pose (its lower ankle joint,
+    z up, less FLOOR_TOLERANCE_MM: a tracked sequence starts with a foot on the floor), unless given; with
+    no start pose known, the floor term off. A copy."""
+    out = dict(likelihood)
+    if out.get("floor_weight", 0) > 0 and "floor_z" not in out:
+        if start_pose is None:
+            out["floor_weight"] = 0.0
+        else:
+            import numpy as np
+
+            from swarmtrack.body import JOINT_NAMES
+            joints = np.asarray(body.joint_centres(np.asarray(start_pose, dtype=float)))
+            ankles = joints[[JOINT_NAMES.index("left_ankle"), JOINT_NAMES.index("right_ankle")], 2]
+            out["floor_z"] = float(ankles.min() - FLOOR_TOLERANCE_MM)
+    return out
 
 
 def preset_likelihood(preset, given=None) -> dict:

@@ -136,8 +136,9 @@ def track_cell(seq, observations, algorithm, seed, budget, options, preset="defa
     """One tracker run over cached observations: the output pose's 15-marker error per frame (frame 0 out)."""
     import swarmtrack as st
     from swarmtrack.evaluation import marker_error
-    from swarmtrack.presets import preset_likelihood
-    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**preset_likelihood(preset, likelihood)))
+    from swarmtrack.presets import preset_likelihood, with_floor
+    options_l = with_floor(preset_likelihood(preset, likelihood), seq.body, seq.initial_pose)
+    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**options_l))
     tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=preset, seed=int(seed), budget=int(budget),
                               **options)
     tracker.initialise(np.ascontiguousarray(seq.initial_pose, dtype=float)[None, :])

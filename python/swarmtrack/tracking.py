@@ -71,14 +71,20 @@ def frame_range(seq, frames):
     return start, stop
 
 
-def initial_pose(seq, start):
-    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame,
-    else one the sequence finds in that frame (a video project's global search)."""
+def given_start_pose(seq, start):
+    """The start pose when the sequence gives one (its initial pose, or the ground truth), else None."""
     if start == 0 and seq.initial_pose is not None:
         return np.asarray(seq.initial_pose, dtype=float)
     gt = seq.ground_truth
-    if gt is not None and gt.poses is not None:
-        return np.asarray(gt.poses[start], dtype=float)
+    return np.asarray(gt.poses[start], dtype=float) if gt is not None and gt.poses is not None else None
+
+
+def initial_pose(seq, start):
+    """The start pose: the sequence's initial pose for frame 0, else the ground-truth pose of the first frame,
+    else one the sequence finds in that frame (a video project's global search)."""
+    given = given_start_pose(seq, start)
+    if given is not None:
+        return given
     if seq.find_pose is not None:
         return np.asarray(seq.find_pose(start), dtype=float)
     raise ValueError(f"sequence {seq.name!r}: no initial pose for frame {start} (need InitialPose.txt or "
@@ -107,11 +113,11 @@ def make_config(seq, algorithm, seed, budget, frames, options=None, likelihood_o
     """What determines a run's result (thread count does not: results are identical for any). The options
     are the preset's resolved with the given ones on top, so a preset that changes is never read back from
     an old folder as if it were the same run."""
-    from swarmtrack.presets import preset_likelihood, preset_options
+    from swarmtrack.presets import preset_likelihood, preset_options, with_floor
     start, stop = frame_range(seq, frames)
     algorithm = check_algorithm(algorithm)
     resolved = {**preset_options(preset, algorithm), **(options or {})}
-    likelihood = preset_likelihood(preset, likelihood_options)
+    likelihood = with_floor(preset_likelihood(preset, likelihood_options), seq.body, given_start_pose(seq, start))
     return {"dataset": dataset if dataset is not None else seq.name, "sequence": seq.name,
             "n_cameras": len(seq.cameras), "algorithm": algorithm, "seed": int(seed),
             "budget": int(budget), "frames": [start, stop], "preset": preset, "options": _jsonable(resolved),

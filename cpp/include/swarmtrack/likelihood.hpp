@@ -52,6 +52,12 @@ struct LikelihoodOptions {
   // costs at most its share. 0 turns it off; a camera without keypoints adds 0.
   double keypoint_weight = 0.0;
   double keypoint_sigma_px = 15.0;  // BlazePose at the Brown data's pixel count: docs/real-video.md
+  // The floor term, once per pose: + floor_weight x sum over the two ankle joints of
+  // (max(0, floor_z - z) / floor_scale_mm)^2 (z up, mm): a body sinking through the floor, which the image
+  // terms barely see, costs. 0 turns it off; swarmtrack.presets.with_floor sets floor_z from a start pose.
+  double floor_weight = 0.0;
+  double floor_z = 0.0;
+  double floor_scale_mm = 50.0;
   int threads = 0;  // 0: all hardware threads
 
   void validate() const;  // throws std::invalid_argument naming the option
@@ -97,6 +103,7 @@ class Likelihood {
   double evaluate_with(const Workspace& ws, Sink& sink) const;
   double foreground_term(const outline::Lanes& L, int base, int camera) const;  // w_f of one camera
   double keypoint_term(const Workspace& ws, int camera) const;                    // w_k of one camera
+  double floor_term(const Workspace& ws) const;                                   // w_g, once per pose
   void require_observation() const;
 
   BodyModel model_;

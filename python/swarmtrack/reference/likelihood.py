@@ -185,8 +185,9 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
                    silhouette_grid_px=10.0, use_edges=True, use_silhouettes=True, self_occlusion=False,
                    edge_cost_exponent=2.0, silhouette_cost_exponent=2.0, foreground_weight=0.0,
                    foreground_grid_px=16.0, foreground_points=16, keypoints=None, keypoint_weight=0.0,
-                   keypoint_sigma_px=15.0, return_terms=False):
-    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 6): w_e, w_s, n_e, n_s, w_f, w_k.
+                   keypoint_sigma_px=15.0, floor_weight=0.0, floor_z=0.0, floor_scale_mm=50.0, return_terms=False):
+    """(n, 31) poses -> (n,) log-likelihoods; with return_terms also (n, C, 6): w_e, w_s, n_e, n_s, w_f, w_k
+    (the floor term, once per pose, is in the log-likelihood only).
     keypoints: None or one (k, 4) array per camera, rows (joint, u, v, confidence), as Observation.set_keypoints."""
     costs = {"edge": sample_cost(edge_cost_exponent), "sil": sample_cost(silhouette_cost_exponent)}
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
@@ -277,4 +278,7 @@ def log_likelihood(poses, body, cameras, edge_maps, silhouette_maps, edge_step_p
             wk = keypoint_weight * (cost * k[:, 3]).sum(1) / k[:, 3].sum()
         terms[:, c] = np.stack([we, ws, counts["edge"], counts["sil"], wf, wk], axis=1)
     loglik = -(terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 4] + terms[:, :, 5]).sum(axis=1)
+    if floor_weight > 0:
+        ankles = ref_body.joint_centres(poses, body.lengths)[:, [4, 7], 2]   # left and right ankle, z up
+        loglik = loglik - floor_weight * ((np.maximum(0.0, floor_z - ankles) / floor_scale_mm) ** 2).sum(1)
     return (loglik, terms) if return_terms else loglik
