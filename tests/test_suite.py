@@ -8,9 +8,9 @@ import pytest
 from swarmtrack import suite
 
 FRAMES = 25
-# Measured (25 frames, default preset with the foreground term): run means over tracker seeds 1-10 APF
-# 15.9-22.0 mm (median 18.0), PSOPF 16.5-25.4 (19.1), APSOPF 15.4-26.5 (18.9), PF 32.2-38.3 (35.5); the
-# bounds are about twice the medians, so losing the subject fails them.
+# Measured (25 frames, default preset with the foreground and floor terms, commit a1c9bba): run means over
+# tracker seeds 1-10 APF 14.7-20.3 mm (median 17.6), PSOPF 18.0-23.3 (20.5), APSOPF 18.6-24.6 (21.7), PF
+# 31.6-39.9 (34.5); the bounds are about twice the medians, so losing the subject fails them.
 BOUNDS_MM = {"apf": 35.0, "psopf": 40.0, "apsopf": 40.0, "pf": 70.0}
 
 

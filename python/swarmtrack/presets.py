@@ -23,7 +23,9 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
   std, so that a single layer explores far enough for the sharper selection to find the subject;
 - the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
   foreground_weight; docs/design.md), which charges a pose for the foreground its outline leaves uncovered,
-  so the model no longer shrinks into the silhouettes; and the keypoint term at weight 1 (sigma 15 px),
+  so the model no longer shrinks into the silhouettes; the floor term at weight 5 (docs/design.md), which
+  charges a pose whose ankles sink more than 20 mm below the start pose's lower ankle (the walks' bodies
+  sank where the image terms barely see it); and the keypoint term at weight 1 (sigma 15 px),
   which adds nothing unless the data come with 2D keypoints (a video project with BlazePose's; docs/real-video.md).
 "paper" is the paper's reading in docs/design.md: first-order dynamics on every DOF, P_0 = the maximum
 step, survival rate 0.5, APSOPF's early stop, PF's weights exp(log w) and diffusion at the learned std, and
