@@ -186,8 +186,11 @@ def test_cli_track_config_file_and_refused_resume(capsys, tmp_path):
     out3 = tmp_path / "r3"
     assert main(["track", SPEC, "--out", str(out3), "--config", str(cfg), "--likelihood", "foreground_points=8",
                  "--no-plots"]) == 0
-    assert json.loads((out3 / "result.json").read_text())["config"]["likelihood_options"] == \
-        {"foreground_weight": 0.5, "keypoint_weight": 1.0, "keypoint_sigma_px": 15.0, "foreground_points": 8}
+    likelihood = json.loads((out3 / "result.json").read_text())["config"]["likelihood_options"]
+    floor_z = likelihood.pop("floor_z")  # from the start pose (presets.with_floor)
+    assert likelihood == {"foreground_weight": 0.5, "keypoint_weight": 1.0, "keypoint_sigma_px": 15.0,
+                          "floor_weight": 5.0, "foreground_points": 8}
+    assert 0 < floor_z < 200
     cfg.write_text("budgett = 3\n")
     assert "unknown setting" in _one_line_error(capsys, ["track", SPEC, "--out", str(out), "--config", str(cfg)])
     cfg.write_text("budget = \n")
