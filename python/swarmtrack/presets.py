@@ -33,6 +33,10 @@ the paper's likelihood (Eq. 1-3 only).
 """
 from __future__ import annotations
 
+import numpy as np
+
+from swarmtrack.body import JOINT_NAMES
+
 _POSITION = {"dynamics": "first_order_horizontal"}
 _KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2, "clamp_fraction": 0.5}
 
@@ -65,9 +69,6 @@ def with_floor(likelihood: dict, body, start_pose) -> dict:
         if start_pose is None:
             out["floor_weight"] = 0.0
         else:
-            import numpy as np
-
-            from swarmtrack.body import JOINT_NAMES
             joints = np.asarray(body.joint_centres(np.asarray(start_pose, dtype=float)))
             ankles = joints[[JOINT_NAMES.index("left_ankle"), JOINT_NAMES.index("right_ankle")], 2]
             out["floor_z"] = float(ankles.min() - FLOOR_TOLERANCE_MM)

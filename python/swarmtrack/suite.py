@@ -137,8 +137,8 @@ def track_cell(seq, observations, algorithm, seed, budget, options, preset="defa
     import swarmtrack as st
     from swarmtrack.evaluation import marker_error
     from swarmtrack.presets import preset_likelihood, with_floor
-    options_l = with_floor(preset_likelihood(preset, likelihood), seq.body, seq.initial_pose)
-    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**options_l))
+    likelihood_options = with_floor(preset_likelihood(preset, likelihood), seq.body, seq.initial_pose)
+    lik = st.Likelihood(seq.body, seq.cameras, st.LikelihoodOptions(**likelihood_options))
     tracker = st.make_tracker(algorithm, lik, seq.motion_prior, preset=preset, seed=int(seed), budget=int(budget),
                               **options)
     tracker.initialise(np.ascontiguousarray(seq.initial_pose, dtype=float)[None, :])
