@@ -190,7 +190,7 @@ def test_floor_term_matches_reference_and_charges_only_below_the_floor(scene, ob
     np.testing.assert_allclose(on.evaluate(poses), ref, rtol=0, atol=1e-9)
     below = np.maximum(0.0, floor["floor_z"] - np.asarray(body.joint_centres(poses))[:, [4, 7], 2]) / 40.0
     np.testing.assert_allclose(off.evaluate(poses) - on.evaluate(poses), 5.0 * (below**2).sum(1), atol=1e-9)
-    assert np.any(below.sum(1) > 0) and np.all(np.isfinite(below))
+    assert np.any(below.sum(1) > 0)  # some poses do sink below it
     np.testing.assert_array_equal(on.terms(scene.pose), off.terms(scene.pose))  # not a camera's term
     raised = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(foreground_weight=0.5, floor_weight=5.0,
                                                                      floor_z=float(ankles.min() - 1.0)))

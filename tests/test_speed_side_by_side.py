@@ -28,9 +28,14 @@ def baseline(tmp_path_factory):
     return root
 
 
-def test_brown_folders_side_by_side(baseline, tmp_path, capsys):
-    folder = export_brown(make_sequence(frames=4, seed=0, n_cameras=2, width=128, height=96, backgrounds=2),
-                          tmp_path / "walk")
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    """A 4-frame walk in the Brown layout."""
+    return export_brown(make_sequence(frames=4, seed=0, n_cameras=2, width=128, height=96, backgrounds=2),
+                        tmp_path_factory.mktemp("brown") / "walk")
+
+
+def test_brown_folders_side_by_side(baseline, folder, tmp_path, capsys):
     out = tmp_path / "sbs.json"
     assert sbs.main(["--baseline", str(baseline), "--rounds", "1", "--brown", str(folder), "--json", str(out)]) == 0
     rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| walk |")]
@@ -51,11 +56,9 @@ def test_refusals(baseline, tmp_path, capsys):
     assert f"--brown {tmp_path}: not a Brown-layout folder (no CALIB/ in it)" in capsys.readouterr().err
 
 
-def test_preset_paper_runs_this_build_at_the_papers_settings(baseline, tmp_path, capsys):
+def test_preset_paper_runs_this_build_at_the_papers_settings(baseline, folder, tmp_path):
     # The baseline (this build) keeps its defaults, where APSOPF runs its whole budget; at the paper's
     # settings this build's APSOPF stops early, so it used fewer evaluations per frame.
-    folder = export_brown(make_sequence(frames=4, seed=0, n_cameras=2, width=128, height=96, backgrounds=2),
-                          tmp_path / "walk")
     out = tmp_path / "sbs.json"
     argv = ["--baseline", str(baseline), "--rounds", "1", "--brown", str(folder), "--json", str(out)]
     assert sbs.main([*argv, "--preset", "paper"]) == 0

@@ -1,9 +1,9 @@
 #include "swarmtrack/search/particle_filter.hpp"
 
-#include "swarmtrack/search/annealed_particle_filter.hpp"
-
 #include <cmath>
 #include <stdexcept>
+
+#include "swarmtrack/search/annealed_particle_filter.hpp"  // beta_for_survival
 
 namespace swarmtrack {
 
