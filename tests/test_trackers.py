@@ -115,6 +115,8 @@ def test_bad_input(walk):
         st.ApsoOptions(alpha0=1.5)
     with pytest.raises(ValueError, match="survival_rate"):
         st.ApfOptions(survival_rate=1.0)
+    with pytest.raises(ValueError, match="crossover_rate must be in \\[0, 1\\]"):
+        st.PfOptions(crossover_rate=1.5)
     with pytest.raises(ValueError, match="survival_rate must be 0 \\(use beta\\) or in \\(0, 1\\)"):
         st.PfOptions(survival_rate=-0.1)
     with pytest.raises(ValueError, match="part_spread_rate must be in \\[0, 1\\]"):
@@ -132,13 +134,15 @@ def test_bad_input(walk):
     assert "alpha0=0.8" in repr(st.ApsoOptions()) and "budget=1000" in repr(st.ApsoOptions())
 
 
-def test_apf_crossover_keeps_particles_valid(walk):
+@pytest.mark.parametrize("name, on, off", [("apf", {"crossover": True, "crossover_rate": 0.8}, {"crossover": False}),
+                                          ("pf", {"crossover_rate": 0.5}, {"crossover_rate": 0.0})])
+def test_crossover_keeps_particles_valid(walk, name, on, off):
     seq, obs = walk
-    errors, estimates = run(seq, obs[:8], "apf", seed=0, crossover=True, crossover_rate=0.8)
-    assert np.all(np.isfinite(errors)) and errors.mean() < 2 * LIMITS_MM["apf"]
+    errors, estimates = run(seq, obs[:8], name, seed=0, **on)
+    assert np.all(np.isfinite(errors)) and errors.mean() < 2 * LIMITS_MM[name]
     for est in estimates:
         assert seq.body.is_valid(est.particles).all()
-    plain, _ = run(seq, obs[:8], "apf", seed=0, crossover=False)
+    plain, _ = run(seq, obs[:8], name, seed=0, **off)
     assert not np.array_equal(errors, plain)  # the option changes the search
 
 

@@ -95,7 +95,8 @@ void bind_trackers(py::module_& m) {
         .field<bool>("reflect_at_limits", [](PfOptions& o) -> bool& { return o.common.reflect_at_limits; })
         .field<double>("noise_scale", [](PfOptions& o) -> double& { return o.noise_scale; })
         .field<double>("beta", [](PfOptions& o) -> double& { return o.beta; })
-        .field<double>("survival_rate", [](PfOptions& o) -> double& { return o.survival_rate; });
+        .field<double>("survival_rate", [](PfOptions& o) -> double& { return o.survival_rate; })
+        .field<double>("crossover_rate", [](PfOptions& o) -> double& { return o.crossover_rate; });
     b.finish([](const PfOptions& o) { o.validate(); });
   }
   {

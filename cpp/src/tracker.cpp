@@ -237,6 +237,24 @@ const double* Tracker::attractor_near(const double* a, const double* x, double* 
   return out;
 }
 
+void Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
+                        double rate, double* child, Workspace& ws) const {
+  const int n = static_cast<int>(parent_of.size());
+  const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
+                               Stream::kCrossover, 0, 0);
+  if (u[0] >= rate) return;
+  const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
+  const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
+                               Stream::kCrossover, 0, 1);
+  const double pick[kBodyParts] = {u[2], u[3], v[0], v[1], v[2]};
+  double offspring[kDof];
+  std::copy_n(child, kDof, offspring);
+  for (int p = 0; p < kBodyParts; ++p)
+    if (pick[p] < 0.5)
+      for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
+  if (is_valid(model_, offspring, ws)) std::copy_n(offspring, kDof, child);  // keep only valid offspring
+}
+
 std::vector<int> Tracker::resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const {
   const double u0 = rng_.uniform(static_cast<std::uint32_t>(frame_), 0, iteration, Stream::kResample);
   std::vector<int> idx(n);

@@ -397,6 +397,9 @@ class PfOptions:
     def budget(self) -> int:
         ...
     @property
+    def crossover_rate(self) -> float:
+        ...
+    @property
     def dynamics(self) -> typing.Any:
         ...
     @property

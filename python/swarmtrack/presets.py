@@ -20,7 +20,9 @@ settings; `make_tracker`, `track_sequence`, the command line and the accuracy su
 - PF: the horizontal dynamics too, its weights sharpened to a survival rate of 0.1 each frame (the beta
   an APF layer would pick; the paper's exp(log w) is nearly flat at this likelihood's scale, so the
   particles drift off the subject on every walk) and the diffusion at 2.5 times the learned inter-frame
-  std, so that a single layer explores far enough for the sharper selection to find the subject;
+  std, so that a single layer explores far enough for the sharper selection to find the subject, and
+  crossover of body parts between the resampled parents at rate 0.5 (as the APF's: a leg one particle
+  holds right joins a body another holds right; PF lost 10 of 800 walk runs without it, 1 with it);
 - the likelihood, for every tracker: the foreground term at weight 0.5 (st.LikelihoodOptions'
   foreground_weight; docs/design.md), which charges a pose for the foreground its outline leaves uncovered,
   so the model no longer shrinks into the silhouettes; the floor term at weight 5 (docs/design.md), which
@@ -42,7 +44,7 @@ _KEEP_APART = {"early_stop": False, "crossover_rate": 0.8, "neighbours": 2, "cla
 
 PRESETS = {
     "default": {
-        "pf": {**_POSITION, "survival_rate": 0.1, "noise_scale": 2.5},
+        "pf": {**_POSITION, "survival_rate": 0.1, "noise_scale": 2.5, "crossover_rate": 0.5},
         "apf": {**_POSITION, "p0_scale": 0.7, "crossover": True, "crossover_rate": 0.8, "survival_rate": 0.3},
         "psopf": {**_POSITION, **_KEEP_APART},
         "apsopf": {**_POSITION, **_KEEP_APART, "neighbours": 3},

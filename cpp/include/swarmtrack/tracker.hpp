@@ -110,6 +110,12 @@ class Tracker {
   void propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
                            const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
                            RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const;
+  // Deutscher & Reid's crossover of body parts (APF layers, PF frames): with probability `rate`, each body
+  // part of particle i is, with probability 1/2, that part of a random partner's parent
+  // (source.row(parent_of[partner]), as before any crossover); child holds parent i on entry and the
+  // offspring on return if it is valid (else it is left as it was).
+  void crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
+                 double rate, double* child, Workspace& ws) const;
   static void normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights);
   // sum_i w_i x_i, circular on the model's periodic DOFs (see tracker.cpp).
   PoseVector weighted_mean(const RowMatrixXd& particles, const Eigen::VectorXd& weights) const;

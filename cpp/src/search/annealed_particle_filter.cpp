@@ -65,25 +65,6 @@ double AnnealedParticleFilter::beta_for_survival(const Eigen::VectorXd& loglik, 
   return std::exp(x);
 }
 
-void AnnealedParticleFilter::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i,
-                                       std::uint32_t layer, double* child, Workspace& ws) const {
-  // child holds parent i on entry; the partner's parts come from the parents as they were before any crossover.
-  const int n = static_cast<int>(parent_of.size());
-  const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
-                               Stream::kCrossover, 0, 0);
-  if (u[0] >= options_.crossover_rate) return;
-  const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
-  const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), layer,
-                               Stream::kCrossover, 0, 1);
-  const double pick[kBodyParts] = {u[2], u[3], v[0], v[1], v[2]};
-  double offspring[kDof];
-  std::copy_n(child, kDof, offspring);
-  for (int p = 0; p < kBodyParts; ++p)
-    if (pick[p] < 0.5)
-      for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
-  if (is_valid(model_, offspring, ws)) std::copy_n(offspring, kDof, child);  // keep only valid offspring
-}
-
 void AnnealedParticleFilter::search(const PoseVector& shift, Estimate& out) {
   const int n = particle_count();
   const PoseVector p0 = options_.p0_scale * prior_.max_abs_diff;
@@ -94,7 +75,7 @@ void AnnealedParticleFilter::search(const PoseVector& shift, Estimate& out) {
     AdjustParent adjust;
     if (options_.crossover && m > 0)
       adjust = [&](int i, double* parent, Workspace& ws) {
-        crossover(current, idx, i, static_cast<std::uint32_t>(m), parent, ws);
+        crossover(current, idx, i, static_cast<std::uint32_t>(m), options_.crossover_rate, parent, ws);
       };
     const PoseVector scale = p0 * std::pow(options_.covariance_decay, 0.5 * m);
     // Resampling, crossover, diffusion and weighting of every particle in one pass over the pool.

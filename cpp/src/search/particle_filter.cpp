@@ -13,6 +13,7 @@ void PfOptions::validate() const {
   if (!(std::isfinite(beta) && beta > 0)) throw std::invalid_argument("beta must be > 0");
   if (!(survival_rate >= 0 && survival_rate < 1))
     throw std::invalid_argument("survival_rate must be 0 (use beta) or in (0, 1)");
+  if (!(crossover_rate >= 0 && crossover_rate <= 1)) throw std::invalid_argument("crossover_rate must be in [0, 1]");
 }
 
 ParticleFilter::ParticleFilter(std::shared_ptr<Likelihood> likelihood, const MotionPrior& prior, const PfOptions& options)
@@ -30,7 +31,10 @@ void ParticleFilter::search(const PoseVector& shift, Estimate& out) {
   const std::vector<int> idx = resample(weights_, n, 0);
   RowMatrixXd x;
   Eigen::VectorXd loglik;
-  propagate_and_score(particles_, idx, shift, options_.noise_scale * prior_.std, 0, nullptr, x, loglik, out);
+  AdjustParent adjust;
+  if (options_.crossover_rate > 0)
+    adjust = [&](int i, double* parent, Workspace& ws) { crossover(particles_, idx, i, 0, options_.crossover_rate, parent, ws); };
+  propagate_and_score(particles_, idx, shift, options_.noise_scale * prior_.std, 0, adjust, x, loglik, out);
   const double beta = options_.survival_rate > 0
                           ? AnnealedParticleFilter::beta_for_survival(loglik, options_.survival_rate)
                           : options_.beta;

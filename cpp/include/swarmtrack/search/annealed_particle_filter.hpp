@@ -32,9 +32,6 @@ class AnnealedParticleFilter : public Tracker {
   void reset(const RowMatrixXd& particles) override;
 
  private:
-  // Crossover of particle i of a layer whose parents are source.row(parent_of[j]); child: parent i in, offspring out.
-  void crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t layer, double* child,
-                 Workspace& ws) const;
   ApfOptions options_;
   RowMatrixXd particles_;
   Eigen::VectorXd weights_;

@@ -12,6 +12,9 @@ struct PfOptions {
   // In (0, 1): instead of beta, each frame's beta is the one that gives this survival rate (effective
   // sample size / N), as an APF layer picks it; 0: the fixed beta.
   double survival_rate = 0.0;
+  // Crossover of body parts between the resampled parents before they move, as the APF's (0: off, the
+  // paper's PF): a limb one particle holds right can join a body another holds right.
+  double crossover_rate = 0.0;
   void validate() const;
 };
 
