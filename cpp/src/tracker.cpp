@@ -152,7 +152,7 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
       for (int k = 0; k < count; ++k) {
         const int p = static_cast<int>(b) + k;
         std::copy_n(source.row(parent_of[static_cast<std::size_t>(p)]).data(), kDof, parent[k]);
-        if (adjust) adjust(p, parent[k], ws[0]);
+        if (adjust) adjust(p, parent[k]);
         pending[k] = k;
       }
       for (int attempt = 0; attempt <= common_.max_redraws && left > 0; ++attempt) {
@@ -180,11 +180,12 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
         seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
         left = still;
       }
-      for (int i = 0; i < left; ++i) {  // the parent was valid: keep it rather than an impossible pose
-        double* row = out.row(static_cast<Eigen::Index>(b) + pending[i]).data();
-        std::copy_n(parent[pending[i]], kDof, row);
+      for (int i = 0; i < left; ++i) {  // the parent was valid (before any adjustment): keep it
+        const int p = static_cast<int>(b) + pending[i];
+        double* row = out.row(p).data();
+        std::copy_n(source.row(parent_of[static_cast<std::size_t>(p)]).data(), kDof, row);
         const auto t0 = clock_type::now();
-        loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_one(row, ws[0]);
+        loglik[p] = likelihood_->evaluate_one(row, ws[0]);
         seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
       }
     }
@@ -238,7 +239,7 @@ const double* Tracker::attractor_near(const double* a, const double* x, double* 
 }
 
 void Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
-                        double rate, double* child, Workspace& ws) const {
+                        double rate, double* child) const {
   const int n = static_cast<int>(parent_of.size());
   const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
                                Stream::kCrossover, 0, 0);
@@ -247,12 +248,9 @@ void Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& paren
   const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
                                Stream::kCrossover, 0, 1);
   const double pick[kBodyParts] = {u[2], u[3], v[0], v[1], v[2]};
-  double offspring[kDof];
-  std::copy_n(child, kDof, offspring);
   for (int p = 0; p < kBodyParts; ++p)
     if (pick[p] < 0.5)
-      for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) offspring[d] = source(parent_of[partner], d);
-  if (is_valid(model_, offspring, ws)) std::copy_n(offspring, kDof, child);  // keep only valid offspring
+      for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) child[d] = source(parent_of[partner], d);
 }
 
 std::vector<int> Tracker::resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const {
