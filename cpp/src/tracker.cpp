@@ -149,11 +149,22 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
     for (std::size_t b = begin; b < end; b += kScoreBlock) {
       const int count = static_cast<int>(std::min<std::size_t>(kScoreBlock, end - b));
       int pending[kScoreBlock], left = count;  // block members without a valid draw yet
+      const double* changed[kScoreBlock];
+      int changed_k[kScoreBlock], n_changed = 0;
       for (int k = 0; k < count; ++k) {
         const int p = static_cast<int>(b) + k;
         std::copy_n(source.row(parent_of[static_cast<std::size_t>(p)]).data(), kDof, parent[k]);
-        if (adjust) adjust(p, parent[k]);
+        if (adjust && adjust(p, parent[k])) changed[n_changed] = parent[k], changed_k[n_changed++] = k;
         pending[k] = k;
+      }
+      if (n_changed > 0) {  // the changed parents' hard prior, in vector lanes; an invalid one is put back
+        char valid[kScoreBlock];
+        int slot[kScoreBlock];
+        hard_prior_block(changed, n_changed, valid, ws, slot);
+        for (int i = 0; i < n_changed; ++i) {
+          const int k = changed_k[i];
+          if (!valid[i]) std::copy_n(source.row(parent_of[b + static_cast<std::size_t>(k)]).data(), kDof, parent[k]);
+        }
       }
       for (int attempt = 0; attempt <= common_.max_redraws && left > 0; ++attempt) {
         const double* q[kScoreBlock];
@@ -180,12 +191,11 @@ void Tracker::propagate_and_score(const RowMatrixXd& source, const std::vector<i
         seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
         left = still;
       }
-      for (int i = 0; i < left; ++i) {  // the parent was valid (before any adjustment): keep it
-        const int p = static_cast<int>(b) + pending[i];
-        double* row = out.row(p).data();
-        std::copy_n(source.row(parent_of[static_cast<std::size_t>(p)]).data(), kDof, row);
+      for (int i = 0; i < left; ++i) {  // the parent was valid: keep it rather than an impossible pose
+        double* row = out.row(static_cast<Eigen::Index>(b) + pending[i]).data();
+        std::copy_n(parent[pending[i]], kDof, row);
         const auto t0 = clock_type::now();
-        loglik[p] = likelihood_->evaluate_one(row, ws[0]);
+        loglik[static_cast<Eigen::Index>(b) + pending[i]] = likelihood_->evaluate_one(row, ws[0]);
         seconds += std::chrono::duration<double>(clock_type::now() - t0).count();
       }
     }
@@ -238,12 +248,12 @@ const double* Tracker::attractor_near(const double* a, const double* x, double* 
   return out;
 }
 
-void Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
+bool Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
                         double rate, double* child) const {
   const int n = static_cast<int>(parent_of.size());
   const auto u = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
                                Stream::kCrossover, 0, 0);
-  if (u[0] >= rate) return;
+  if (u[0] >= rate) return false;
   const int partner = std::min(n - 1, static_cast<int>(u[1] * n));
   const auto v = rng_.uniforms(static_cast<std::uint32_t>(frame_), static_cast<std::uint32_t>(i), iteration,
                                Stream::kCrossover, 0, 1);
@@ -251,6 +261,7 @@ void Tracker::crossover(const RowMatrixXd& source, const std::vector<int>& paren
   for (int p = 0; p < kBodyParts; ++p)
     if (pick[p] < 0.5)
       for (int d = kBodyPartDofs[p][0]; d < kBodyPartDofs[p][1]; ++d) child[d] = source(parent_of[partner], d);
+  return true;
 }
 
 std::vector<int> Tracker::resample(const Eigen::VectorXd& weights, int n, std::uint32_t iteration) const {

@@ -103,19 +103,19 @@ class Tracker {
   std::vector<double> pass_clock() const;
   // Adds a pass's likelihood time (summed over threads, divided by the thread count) and counts.
   void account(const std::vector<double>& clock, long evaluations, long computed, Estimate& out) const;
-  // Called per particle (on a pool thread) before it is propagated: may change the parent (crossover).
-  using AdjustParent = std::function<void(int i, double* parent)>;
+  // Called per particle (on a pool thread) before it is propagated: may change the parent (crossover) and
+  // says whether it did; a changed parent that fails the hard prior is put back.
+  using AdjustParent = std::function<bool(int i, double* parent)>;
   // One pass over the pool: particle i starts from parent source.row(parent_of[i]) (adjusted), moves to
-  // parent + shift + scale .* N(0, 1), redrawn while invalid (then the unadjusted parent, valid, is kept),
-  // and is scored.
+  // parent + shift + scale .* N(0, 1), redrawn while invalid (then the parent is kept), and is scored.
   void propagate_and_score(const RowMatrixXd& source, const std::vector<int>& parent_of, const PoseVector& shift,
                            const PoseVector& scale, std::uint32_t iteration, const AdjustParent& adjust,
                            RowMatrixXd& out, Eigen::VectorXd& loglik, Estimate& est) const;
   // Deutscher & Reid's crossover of body parts (APF layers, PF frames): with probability `rate`, each body
   // part of particle i becomes, with probability 1/2, that part of a random partner's parent
-  // (source.row(parent_of[partner]), as before any crossover); child holds parent i on entry. The offspring
-  // is not checked: propagate_and_score's hard prior checks its draws as any other.
-  void crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
+  // (source.row(parent_of[partner]), as before any crossover). child holds parent i on entry; returns
+  // whether it changed (propagate_and_score keeps a changed parent only if it passes the hard prior).
+  bool crossover(const RowMatrixXd& source, const std::vector<int>& parent_of, int i, std::uint32_t iteration,
                  double rate, double* child) const;
   static void normalise(const Eigen::VectorXd& loglik, double beta, Eigen::VectorXd& weights);
   // sum_i w_i x_i, circular on the model's periodic DOFs (see tracker.cpp).

@@ -75,7 +75,7 @@ void AnnealedParticleFilter::search(const PoseVector& shift, Estimate& out) {
     AdjustParent adjust;
     if (options_.crossover && m > 0)
       adjust = [&](int i, double* parent) {
-        crossover(current, idx, i, static_cast<std::uint32_t>(m), options_.crossover_rate, parent);
+        return crossover(current, idx, i, static_cast<std::uint32_t>(m), options_.crossover_rate, parent);
       };
     const PoseVector scale = p0 * std::pow(options_.covariance_decay, 0.5 * m);
     // Resampling, crossover, diffusion and weighting of every particle in one pass over the pool.

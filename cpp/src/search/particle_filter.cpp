@@ -33,7 +33,7 @@ void ParticleFilter::search(const PoseVector& shift, Estimate& out) {
   Eigen::VectorXd loglik;
   AdjustParent adjust;
   if (options_.crossover_rate > 0)
-    adjust = [&](int i, double* parent) { crossover(particles_, idx, i, 0, options_.crossover_rate, parent); };
+    adjust = [&](int i, double* parent) { return crossover(particles_, idx, i, 0, options_.crossover_rate, parent); };
   propagate_and_score(particles_, idx, shift, options_.noise_scale * prior_.std, 0, adjust, x, loglik, out);
   const double beta = options_.survival_rate > 0
                           ? AnnealedParticleFilter::beta_for_survival(loglik, options_.survival_rate)
