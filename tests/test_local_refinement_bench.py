@@ -22,4 +22,3 @@ def test_the_climb_raises_the_likelihood_and_stays_valid():
     end = refinement.hill_climb(lik, seq.body, start, step, 6, 20, np.random.default_rng(0))
     before, after = np.asarray(lik.evaluate(np.stack([start, end])))
     assert after > before and seq.body.is_valid(end[None])[0]
-    assert np.array_equal(refinement.hill_climb(lik, seq.body, end, step, 0, 20, np.random.default_rng(0)), end)

@@ -76,11 +76,11 @@ def end_to_end(scene, body, prior, obs, frames, seed=0, preset="default", folder
         brown.export_brown(seq, root)
         disk = brown.load(root, motion_prior=prior)
         observations = [disk.observation(t) for t in range(frames)]
+        options = st.LikelihoodOptions(**with_floor(preset_likelihood(preset), disk.body, disk.initial_pose),
+                                       threads=threads)
         for name in ("pf", "apf", "psopf", "apsopf"):
             runs = []
             for r in range(rounds):
-                options = st.LikelihoodOptions(**with_floor(preset_likelihood(preset), disk.body, disk.initial_pose),
-                                               threads=threads)
                 lik = st.Likelihood(disk.body, disk.cameras, options)
                 tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
                 tracker.initialise(disk.initial_pose)
@@ -114,12 +114,12 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     scene = Scene(body, seed=3, n_cameras=4, width=644, height=488, n_background=10)
     rng = np.random.default_rng(seed)
     q = np.clip(scene.pose + rng.normal(size=(poses, 31)) * body.motion_std * 2, body.lower, body.upper)
+    tracker_likelihood = with_floor(preset_likelihood(preset), body, scene.pose)  # the trackers' likelihood
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                           "cpu_count": os.cpu_count(), "kernels": st._core.kernel_level()},
               "settings": {"cameras": 4, "image": "644x488", "poses": poses, "repeats": repeats, "preset": preset,
                            "likelihood": repr(st.LikelihoodOptions()),
-                           "tracker_likelihood": repr(st.LikelihoodOptions(**with_floor(preset_likelihood(preset),
-                                                                                          body, scene.pose))),
+                           "tracker_likelihood": repr(st.LikelihoodOptions(**tracker_likelihood)),
                            "features": repr(st.FeatureOptions())}}
 
     say("features")
@@ -148,7 +148,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
     # The preset's likelihood (the trackers'), against the paper's on one thread, alternating repeat by
     # repeat so that the machine's load moves both alike.
     paper, tracked = (st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**kw, threads=1))
-                      for kw in ({}, with_floor(preset_likelihood(preset), body, scene.pose)))
+                      for kw in ({}, tracker_likelihood))
     paper.set_observation(obs), tracked.set_observation(obs)
     seconds = {"paper": [], "preset": []}
     for _ in range(repeats + 1):
@@ -171,8 +171,7 @@ def run(repeats=15, poses=1000, frames=20, numpy_poses=200, seed=0, with_binary=
         row = {}
         for threads in (1, 2):
             fx = extractors[threads]
-            options = with_floor(preset_likelihood(preset), body, scene.pose)
-            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**options, threads=threads))
+            lik = st.Likelihood(body, scene.cameras, st.LikelihoodOptions(**tracker_likelihood, threads=threads))
             tracker = st.make_tracker(name, lik, prior, preset=preset, seed=seed)
             tracker.initialise(scene.pose)
             per_frame, outside, iterations = [], [], []
